@@ -1,0 +1,42 @@
+# Host tests. Unit tests are CMocka executables, one per module, under tests/unit/;
+# cross-checks against Eigen/OpenCV/Ceres live in tests/host/.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+find_package(Eigen3 3.3 REQUIRED CONFIG)
+
+# Heap trap: every unit test links with --wrap for the allocator, so any malloc reached
+# from lib/ (or test) code aborts the test. CMocka's own allocations happen inside its
+# shared library and are not wrapped.
+add_library(starcal_heap_trap STATIC ${CMAKE_CURRENT_SOURCE_DIR}/common/heap_trap.c)
+target_link_options(starcal_heap_trap INTERFACE
+  -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=free)
+
+# starcal_unit_test(<name> SOURCES <files> [LABELS <labels>])
+function(starcal_unit_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common
+    ${PROJECT_SOURCE_DIR}/lib/src)
+  target_link_libraries(${name} PRIVATE starcal PkgConfig::CMOCKA
+    -Wl,--whole-archive starcal_heap_trap -Wl,--no-whole-archive m)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "unit;${ARG_LABELS}" TIMEOUT 300)
+endfunction()
+
+# starcal_host_test(<name> SOURCES <files> LIBS <libs> [LABELS <labels>])
+function(starcal_host_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+  target_link_libraries(${name} PRIVATE starcal ${ARG_LIBS})
+  starcal_host_warnings(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "host;${ARG_LABELS}" TIMEOUT 600)
+endfunction()
+
+# Every module's tests: tests/unit/<module>/CMakeLists.txt style fragments, or files.
+file(GLOB STARCAL_TEST_FRAGMENTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/tests.cmake)
+list(SORT STARCAL_TEST_FRAGMENTS)
+foreach(frag IN LISTS STARCAL_TEST_FRAGMENTS)
+  include(${frag})
+endforeach()
