@@ -14,6 +14,7 @@
 #include "starcal_config.h"
 #include "starcal_math.h"
 #include "starcal_camera.h"
+#include "starcal_types.h"
 
 /** Library version. */
 #define STARCAL_VERSION_MAJOR 0

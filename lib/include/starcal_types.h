@@ -1,0 +1,36 @@
+/**
+ * @file starcal_types.h
+ * @brief Small data types shared by several pipeline stages.
+ */
+#ifndef STARCAL_TYPES_H
+#define STARCAL_TYPES_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Spot flags (bit set in starcal_spot_t::flags). */
+#define STARCAL_SPOT_SATURATED 0x0001u  /**< at least one pixel at full scale */
+#define STARCAL_SPOT_EDGE 0x0002u       /**< touches the detector border */
+#define STARCAL_SPOT_BLENDED 0x0004u    /**< more than one peak: possibly two stars */
+
+/**
+ * One measured star spot: output of centroiding, input of identification. Positions are
+ * in CONVENTIONS §3 pixel coordinates (centre of the top-left pixel is (0, 0)).
+ */
+typedef struct starcal_spot {
+    double u_px;    /**< column of the centroid [px] */
+    double v_px;    /**< row of the centroid [px] */
+    float flux;     /**< flux above background [ADU, or file units]; >= 0, brighter is larger */
+    float peak;     /**< peak pixel above background [ADU]; 0 when unknown */
+    uint16_t n_pix; /**< pixels in the spot; 0 when unknown */
+    uint16_t flags; /**< STARCAL_SPOT_* bits */
+} starcal_spot_t;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* STARCAL_TYPES_H */
