@@ -1,0 +1,5 @@
+# Cortex-M7 with the double-precision FPU, run under QEMU as the mps2-an500 board.
+# Usage: cmake --preset m7   (or -DCMAKE_TOOLCHAIN_FILE=cmake/arm-cortex-m7.cmake)
+set(STARCAL_CPU_FLAGS "-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard")
+set(STARCAL_QEMU_MACHINE mps2-an500)
+include(${CMAKE_CURRENT_LIST_DIR}/arm-cortex-m-common.cmake)
