@@ -23,12 +23,21 @@
 
 void SysTick_Handler(void);
 
-static volatile uint32_t g_wraps;
+#define SYSTICK_HANDLER_INSTR 5u
+
+// Used from the SysTick handler's assembly.
+volatile uint32_t sc_icount_wraps;
 static uint64_t g_empty_instr;
 
-void SysTick_Handler(void)
+// Written in assembly so its cost is exactly SYSTICK_HANDLER_INSTR instructions whatever
+// the compiler flags; measure_raw() subtracts it once per wrap inside a measurement.
+__attribute__((naked)) void SysTick_Handler(void)
 {
-    g_wraps = g_wraps + 1u;
+    __asm__ volatile("ldr r0, =sc_icount_wraps\n"
+                     "ldr r1, [r0]\n"
+                     "adds r1, r1, #1\n"
+                     "str r1, [r0]\n"
+                     "bx lr\n");
 }
 
 uint64_t sc_icount_ticks(void)
@@ -37,10 +46,10 @@ uint64_t sc_icount_ticks(void)
     uint32_t v;
     uint32_t pending;
     do {
-        w = g_wraps;
+        w = sc_icount_wraps;
         v = SYST_CVR;
         pending = SCB_ICSR & SCB_ICSR_PENDSTSET;
-    } while (w != g_wraps);
+    } while (w != sc_icount_wraps);
     // The counter reloaded but its interrupt has not run yet: a value read after the
     // reload (high) already belongs to the next wrap.
     if (pending != 0u && v > SYST_RELOAD / 2u) {
@@ -54,20 +63,26 @@ uint64_t sc_icount_ticks_to_instructions(uint64_t ticks)
     return (ticks * TICKS_NUM + TICKS_DEN / 2u) / TICKS_DEN;
 }
 
-static void empty_call(void *arg)
+__attribute__((noinline)) static void empty_call(void *arg)
 {
     (void)arg;
 }
 
-static uint64_t measure_raw(sc_icount_fn_t fn, void *arg)
+// Not inlined, and the callee read through a volatile, so the empty-call calibration and
+// every later measurement execute exactly the same instruction sequence around fn.
+__attribute__((noinline)) static uint64_t measure_raw(sc_icount_fn_t fn, void *arg)
 {
+    volatile sc_icount_fn_t call = fn;
     const uint64_t t0 = sc_icount_ticks();
-    fn(arg);
+    call(arg);
     const uint64_t t1 = sc_icount_ticks();
-    return sc_icount_ticks_to_instructions(t1 - t0);
+    const uint64_t wraps = (t1 / TICKS_PER_WRAP) - (t0 / TICKS_PER_WRAP);
+    const uint64_t instr = sc_icount_ticks_to_instructions(t1 - t0);
+    const uint64_t handlers = wraps * SYSTICK_HANDLER_INSTR;
+    return instr > handlers ? instr - handlers : 0u;
 }
 
-static void calib_loop(void *arg)
+__attribute__((noinline)) static void calib_loop(void *arg)
 {
     volatile uint32_t *n = arg;
     for (uint32_t i = 0u; i < CALIB_ITER; ++i) {
@@ -78,7 +93,7 @@ static void calib_loop(void *arg)
 int sc_icount_init(void)
 {
     SYST_CSR = 0u;
-    g_wraps = 0u;
+    sc_icount_wraps = 0u;
     SYST_RVR = SYST_RELOAD;
     SYST_CVR = 0u;
     SYST_CSR = SYST_CSR_CLKSOURCE_CPU | SYST_CSR_TICKINT | SYST_CSR_ENABLE;

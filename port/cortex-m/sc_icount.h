@@ -6,11 +6,12 @@
  * `-icount shift=7` (starcal_firmware_add_test(... ICOUNT)): every guest instruction
  * then takes 128 ns of virtual time and SysTick, clocked at 25 MHz on the mps2 boards,
  * advances 3.2 ticks per instruction, so instructions = ticks / 3.2. SysTick is 24-bit;
- * its interrupt counts the wraps, so a measurement can be any length. The overhead of
+ * its interrupt counts the wraps, so a measurement can be any length (the handler's 5
+ * instructions per wrap, one every 5.24 M instructions, are subtracted). The overhead of
  * the measurement itself (an empty call) is measured by sc_icount_init() and subtracted.
  * Without -icount, SysTick follows host time and the numbers mean nothing:
- * sc_icount_init() detects that (no ticks over a busy loop is impossible; a tick rate
- * far from 3.2 per instruction is) and returns -1.
+ * sc_icount_init() times a calibration loop and returns -1 when the tick rate is not
+ * the -icount one.
  *
  * Example:
  * ```c
