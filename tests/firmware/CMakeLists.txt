@@ -52,6 +52,9 @@ foreach(SC_FW_SOURCE IN LISTS SC_FW_SOURCES)
   endif()
 endforeach()
 
+# Bit-identity of host and firmware results (tests/golden).
+include(${PROJECT_SOURCE_DIR}/tests/golden/firmware_golden.cmake)
+
 # Firmware benchmarks: benchmarks/<module>/firmware.cmake fragments, each calling
 # starcal_firmware_exe() and starcal_firmware_add_test(... ICOUNT) (port/cortex-m).
 file(GLOB SC_FW_BENCH_FRAGMENTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/benchmarks/*/firmware.cmake)

@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Run the golden program and compare (or write) its bit-exact output.
+
+  compare_golden.py --write OUT -- <command...>      run, check the format, write OUT
+  compare_golden.py --expected FILE -- <command...>  run, fail on any line that differs
+
+The command is the host golden_host or the QEMU command line of fw_golden. Output lines
+between "GOLDEN BEGIN" and "GOLDEN END <n>" are `<battery>/<key> <value>`, value being the
+16 hex digits of a double's IEEE-754 bits, i<decimal> for integers, or ~<16 hex digits>
+for a result that went through a libm transcendental (sin, cos, atan2): glibc and newlib
+implement those differently, so they may differ by TOL_LIBM_ABS (all such golden values
+are of order 1: quaternion components, angles up to pi, rotation matrix elements).
+Every other difference fails, with the key, both values decoded and their distance in
+units in the last place.
+"""
+import argparse
+import struct
+import subprocess
+import sys
+
+RUN_TIMEOUT_S = 100
+# libm results: glibc vs newlib-nano give at most a few ulp on the inputs, amplified by at
+# most ~10x through exp(log()) in slerp; 4e-15 is 18 ulp of 1.0 (observed: 4.4e-16).
+TOL_LIBM_ABS = 4e-15
+MAX_REPORTED = 25
+
+
+def extract(text, origin):
+    lines = text.splitlines()
+    try:
+        begin = lines.index("GOLDEN BEGIN")
+    except ValueError:
+        sys.exit(f"golden: no 'GOLDEN BEGIN' line in {origin}")
+    body = []
+    for line in lines[begin + 1:]:
+        if line.startswith("GOLDEN END "):
+            count = int(line.split()[2])
+            if count != len(body):
+                sys.exit(f"golden: {origin} says {count} lines but has {len(body)}")
+            if count == 0:
+                sys.exit(f"golden: {origin} has no lines")
+            return body
+        parts = line.split(" ")
+        if len(parts) != 2:
+            sys.exit(f"golden: malformed line in {origin}: {line!r}")
+        body.append((parts[0], parts[1]))
+    sys.exit(f"golden: no 'GOLDEN END' line in {origin} (the program stopped early?)")
+
+
+def to_float(value):
+    bits = int(value.lstrip("~"), 16)
+    return struct.unpack("<d", struct.pack("<Q", bits))[0]
+
+
+def decode(value):
+    if value.startswith("i"):
+        return value
+    bits = int(value.lstrip("~"), 16)
+    return repr(struct.unpack("<d", struct.pack("<Q", bits))[0])
+
+
+def ulps(a, b):
+    if a.startswith("i") or b.startswith("i"):
+        return "-"
+
+    def ordered(h):
+        u = int(h.lstrip("~"), 16)
+        return (1 << 63) - u if u >> 63 else u + (1 << 63)
+
+    return str(abs(ordered(a) - ordered(b)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    mode = ap.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--write", metavar="OUT")
+    mode.add_argument("--expected", metavar="FILE")
+    ap.add_argument("command", nargs="+")
+    args = ap.parse_args()
+
+    try:
+        proc = subprocess.run(args.command, capture_output=True, text=True,
+                              timeout=RUN_TIMEOUT_S, check=False)
+    except subprocess.TimeoutExpired:
+        sys.exit(f"golden: {args.command[-1]} did not finish in {RUN_TIMEOUT_S} s")
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stdout[-2000:] + proc.stderr[-2000:])
+        sys.exit(f"golden: {' '.join(args.command)} exited with {proc.returncode}")
+    got = extract(proc.stdout, "the program output")
+
+    if args.write:
+        with open(args.write, "w", encoding="ascii") as f:
+            f.write("GOLDEN BEGIN\n")
+            for key, value in got:
+                f.write(f"{key} {value}\n")
+            f.write(f"GOLDEN END {len(got)}\n")
+        print(f"golden: wrote {len(got)} lines to {args.write}")
+        return 0
+
+    try:
+        with open(args.expected, encoding="ascii") as f:
+            want = extract(f.read(), args.expected)
+    except FileNotFoundError:
+        sys.exit(f"golden: expected output {args.expected} is missing: build the host "
+                 "preset first (scripts/test.sh does) or configure with "
+                 "-DSTARCAL_GOLDEN_HOST_OUTPUT=<host build>/golden/golden_host.txt")
+
+    want_keys = [k for k, _ in want]
+    got_keys = [k for k, _ in got]
+    if want_keys != got_keys:
+        missing = sorted(set(want_keys) - set(got_keys))[:MAX_REPORTED]
+        extra = sorted(set(got_keys) - set(want_keys))[:MAX_REPORTED]
+        print(f"golden: key lists differ ({len(want_keys)} expected, {len(got_keys)} got); "
+              f"missing {missing}, extra {extra}; rebuild the host golden output from the "
+              "same sources")
+        return 1
+    bad = []
+    n_libm = 0
+    n_libm_exact = 0
+    libm_max_diff = 0.0
+    libm_max_ulp = 0
+    for (key, w), (_, g) in zip(want, got):
+        if w.startswith("~") and g.startswith("~"):
+            n_libm += 1
+            if w == g:
+                n_libm_exact += 1
+                continue
+            diff = abs(to_float(w) - to_float(g))
+            if not diff <= TOL_LIBM_ABS:
+                bad.append((key, w, g))
+                continue
+            libm_max_diff = max(libm_max_diff, diff)
+            libm_max_ulp = max(libm_max_ulp, int(ulps(w, g)))
+        elif w != g:
+            bad.append((key, w, g))
+    for key, w, g in bad[:MAX_REPORTED]:
+        print(f"DIFF {key}: expected {w} ({decode(w)}) got {g} ({decode(g)}), "
+              f"{ulps(w, g)} ulp")
+    if bad:
+        print(f"golden: {len(bad)} of {len(want)} values differ")
+        return 1
+    print(f"golden: {len(want) - n_libm} values bit-identical to {args.expected}; "
+          f"{n_libm} libm-dependent values: {n_libm_exact} bit-identical, the others within "
+          f"{libm_max_diff:.3g} (max {libm_max_ulp} ulp, tolerance {TOL_LIBM_ABS:g})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
