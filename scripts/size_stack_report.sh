@@ -22,7 +22,8 @@ trap 'rm -rf "$tmp"' EXIT
 
 # Measured high-water marks: run each firmware unit test once (a few seconds in total).
 : >"$tmp/hw.txt"
-for elf in "$M7"/tests/firmware/fw_test_*.elf; do
+for src in tests/*/test_*.c; do
+  elf="$M7/tests/firmware/fw_$(basename "$src" .c).elf"
   [ -f "$elf" ] || continue
   line=$(timeout 120 qemu-system-arm -M mps2-an500 -nographic -monitor none \
     -semihosting-config enable=on,target=native -kernel "$elf" 2>/dev/null |
