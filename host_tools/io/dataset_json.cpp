@@ -3,6 +3,7 @@
 // line and column of the offending member.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -106,11 +107,21 @@ public:
         try {
             root_ = Json::parse(first, end, cb, true, false);
         } catch (const Json::parse_error &e) {
+            // what() is "[json.exception.parse_error.101] parse error at line L, column C:
+            // <problem>"; keep <problem>, our own line:column replace theirs.
             const size_t at = e.byte > 0 ? e.byte - 1 : 0;
-            std::string what = e.what();
-            const size_t colon = what.rfind(": ");
-            throw_at(at, "invalid JSON: " + (colon == std::string::npos ? what
-                                                                         : what.substr(colon + 2)));
+            const std::string what = e.what();
+            const size_t c = what.find("column ");
+            const size_t colon = what.find(": ", c == std::string::npos ? 0 : c);
+            throw_at(at, "invalid JSON: " +
+                             (colon == std::string::npos ? what : what.substr(colon + 2)));
+        } catch (const Json::out_of_range &) {
+            // Number overflow; `last` is the byte after the number: point at its start.
+            size_t b = last;
+            while (b > 0 && std::strchr("0123456789+-.eE", text_[b - 1]) != nullptr) --b;
+            throw_at(b, "non-finite value (number out of range)");
+        } catch (const Json::exception &e) {
+            throw_at(last, std::string("invalid JSON: ") + e.what());
         }
     }
 
