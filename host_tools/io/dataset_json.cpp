@@ -515,6 +515,7 @@ Truth read_truth_json(const std::string &path)
 void write_sensor_json(const std::string &path, const SensorJson &s)
 {
     if (s.width < 1 || s.height < 1) throw std::invalid_argument(path + ": width/height < 1");
+    if (s.site && !s.utc_t0) throw std::invalid_argument(path + ": site without utc_t0");
     Json j = Json::object();
     j["width"] = s.width;
     j["height"] = s.height;
