@@ -247,57 +247,43 @@ std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image)
     return out;
 }
 
-std::vector<GyroSample> read_gyro_csv(const std::string &path)
+// Files of rows `t_s,<x>,<y>,<z>` (gyro.csv, gyro_inc.csv, velocity.csv).
+template <class Row, std::array<double, 3> Row::*Vec>
+static std::vector<Row> read_time_vec3(const std::string &path, const char *const names[4])
 {
     const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("wx_rad_s"), f.require("wy_rad_s"),
-                         f.require("wz_rad_s")};
+    const size_t c[4] = {f.require(names[0]), f.require(names[1]), f.require(names[2]),
+                         f.require(names[3])};
     f.require_rows();
     TimeCheck tc;
-    std::vector<GyroSample> out;
+    std::vector<Row> out;
     out.reserve(f.rows().size());
     for (const CsvRow &r : f.rows()) {
-        GyroSample g;
+        Row g;
         g.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) g.w[k] = f.number(r, c[k + 1]);
+        for (size_t k = 0; k < 3; ++k) (g.*Vec)[k] = f.number(r, c[k + 1]);
         out.push_back(g);
     }
     return out;
+}
+
+static const char *const kGyroCols[4] = {"t_s", "wx_rad_s", "wy_rad_s", "wz_rad_s"};
+static const char *const kGyroIncCols[4] = {"t_s", "dx_rad", "dy_rad", "dz_rad"};
+static const char *const kVelocityCols[4] = {"t_s", "vx_km_s", "vy_km_s", "vz_km_s"};
+
+std::vector<GyroSample> read_gyro_csv(const std::string &path)
+{
+    return read_time_vec3<GyroSample, &GyroSample::w>(path, kGyroCols);
 }
 
 std::vector<GyroIncrement> read_gyro_inc_csv(const std::string &path)
 {
-    const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("dx_rad"), f.require("dy_rad"),
-                         f.require("dz_rad")};
-    f.require_rows();
-    TimeCheck tc;
-    std::vector<GyroIncrement> out;
-    out.reserve(f.rows().size());
-    for (const CsvRow &r : f.rows()) {
-        GyroIncrement g;
-        g.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) g.d[k] = f.number(r, c[k + 1]);
-        out.push_back(g);
-    }
-    return out;
+    return read_time_vec3<GyroIncrement, &GyroIncrement::d>(path, kGyroIncCols);
 }
 
 std::vector<Velocity> read_velocity_csv(const std::string &path)
 {
-    const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("vx_km_s"), f.require("vy_km_s"),
-                         f.require("vz_km_s")};
-    f.require_rows();
-    TimeCheck tc;
-    std::vector<Velocity> out;
-    for (const CsvRow &r : f.rows()) {
-        Velocity v;
-        v.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) v.v_km_s[k] = f.number(r, c[k + 1]);
-        out.push_back(v);
-    }
-    return out;
+    return read_time_vec3<Velocity, &Velocity::v_km_s>(path, kVelocityCols);
 }
 
 std::vector<Centroid> read_centroids_csv(const std::string &path,
@@ -344,8 +330,9 @@ std::vector<TableRow> read_table_csv(const std::string &path, const std::vector<
     return out;
 }
 
-std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
-                                                   const std::vector<Frame> &frames)
+// Files of rows `frame,qw,qx,qy,qz`, one per frame (truth_attitude.csv, gyro_attitude.csv).
+template <class Row, std::array<double, 4> Row::*Q>
+static std::vector<Row> read_frame_quat(const std::string &path, const std::vector<Frame> &frames)
 {
     const CsvFile f(path);
     const size_t c_f = f.require("frame");
@@ -353,15 +340,21 @@ std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
     quat_columns(f, c_q);
     f.require_rows();
     FrameCheck fc(frames, true);
-    std::vector<TruthAttitude> out;
+    std::vector<Row> out;
     out.reserve(f.rows().size());
     for (const CsvRow &r : f.rows()) {
-        TruthAttitude t;
+        Row t;
         t.frame = fc.next(f, r, c_f);
-        t.q_si = read_quat(f, r, c_q);
+        t.*Q = read_quat(f, r, c_q);
         out.push_back(t);
     }
     return out;
+}
+
+std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
+                                                   const std::vector<Frame> &frames)
+{
+    return read_frame_quat<TruthAttitude, &TruthAttitude::q_si>(path, frames);
 }
 
 static bool valid_status(const std::string &s)
@@ -433,20 +426,7 @@ std::vector<Match> read_matches_csv(const std::string &path, const std::vector<F
 std::vector<GyroAttitude> read_gyro_attitude_csv(const std::string &path,
                                                  const std::vector<Frame> &frames)
 {
-    const CsvFile f(path);
-    const size_t c_f = f.require("frame");
-    size_t c_q[4];
-    quat_columns(f, c_q);
-    f.require_rows();
-    FrameCheck fc(frames, true);
-    std::vector<GyroAttitude> out;
-    for (const CsvRow &r : f.rows()) {
-        GyroAttitude g;
-        g.frame = fc.next(f, r, c_f);
-        g.q = read_quat(f, r, c_q);
-        out.push_back(g);
-    }
-    return out;
+    return read_frame_quat<GyroAttitude, &GyroAttitude::q>(path, frames);
 }
 
 // ------------------------------------------------------------------ writers
@@ -465,34 +445,33 @@ void write_frames_csv(const std::string &path, const std::vector<Frame> &frames,
     o.write();
 }
 
-void write_gyro_csv(const std::string &path, const std::vector<GyroSample> &rows)
+template <class Row, std::array<double, 3> Row::*Vec>
+static void write_time_vec3(const std::string &path, const char *const names[4],
+                            const std::vector<Row> &rows)
 {
-    Out o(path, "t_s,wx_rad_s,wy_rad_s,wz_rad_s");
-    for (const GyroSample &g : rows) {
-        o.time(g.t_s).num(g.w[0]).num(g.w[1]).num(g.w[2]);
+    const std::string header = std::string(names[0]) + "," + names[1] + "," + names[2] + "," +
+                               names[3];
+    Out o(path, header.c_str());
+    for (const Row &g : rows) {
+        o.time(g.t_s).num((g.*Vec)[0]).num((g.*Vec)[1]).num((g.*Vec)[2]);
         o.end_row();
     }
     o.write();
+}
+
+void write_gyro_csv(const std::string &path, const std::vector<GyroSample> &rows)
+{
+    write_time_vec3<GyroSample, &GyroSample::w>(path, kGyroCols, rows);
 }
 
 void write_gyro_inc_csv(const std::string &path, const std::vector<GyroIncrement> &rows)
 {
-    Out o(path, "t_s,dx_rad,dy_rad,dz_rad");
-    for (const GyroIncrement &g : rows) {
-        o.time(g.t_s).num(g.d[0]).num(g.d[1]).num(g.d[2]);
-        o.end_row();
-    }
-    o.write();
+    write_time_vec3<GyroIncrement, &GyroIncrement::d>(path, kGyroIncCols, rows);
 }
 
 void write_velocity_csv(const std::string &path, const std::vector<Velocity> &rows)
 {
-    Out o(path, "t_s,vx_km_s,vy_km_s,vz_km_s");
-    for (const Velocity &v : rows) {
-        o.time(v.t_s).num(v.v_km_s[0]).num(v.v_km_s[1]).num(v.v_km_s[2]);
-        o.end_row();
-    }
-    o.write();
+    write_time_vec3<Velocity, &Velocity::v_km_s>(path, kVelocityCols, rows);
 }
 
 void write_centroids_csv(const std::string &path, const std::vector<Centroid> &rows)
@@ -522,14 +501,20 @@ void write_table_csv(const std::string &path, const std::vector<TableRow> &rows)
     o.write();
 }
 
-void write_truth_attitude_csv(const std::string &path, const std::vector<TruthAttitude> &rows)
+template <class Row, std::array<double, 4> Row::*Q>
+static void write_frame_quat(const std::string &path, const std::vector<Row> &rows)
 {
     Out o(path, "frame,qw,qx,qy,qz");
-    for (const TruthAttitude &t : rows) {
-        o.id(t.frame).quat(t.q_si);
+    for (const Row &t : rows) {
+        o.id(t.frame).quat(t.*Q);
         o.end_row();
     }
     o.write();
+}
+
+void write_truth_attitude_csv(const std::string &path, const std::vector<TruthAttitude> &rows)
+{
+    write_frame_quat<TruthAttitude, &TruthAttitude::q_si>(path, rows);
 }
 
 void write_attitudes_csv(const std::string &path, const std::vector<Attitude> &rows)
@@ -564,12 +549,7 @@ void write_matches_csv(const std::string &path, const std::vector<Match> &rows)
 
 void write_gyro_attitude_csv(const std::string &path, const std::vector<GyroAttitude> &rows)
 {
-    Out o(path, "frame,qw,qx,qy,qz");
-    for (const GyroAttitude &g : rows) {
-        o.id(g.frame).quat(g.q);
-        o.end_row();
-    }
-    o.write();
+    write_frame_quat<GyroAttitude, &GyroAttitude::q>(path, rows);
 }
 
 }  // namespace starcal_io
