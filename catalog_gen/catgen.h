@@ -9,6 +9,8 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <iosfwd>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -141,5 +143,89 @@ double pixels_to_rad(const SensorGeometry &g, double n_px);
 /** Parses the names used on the command line: "merge", "drop", "keep". */
 CloseRule parse_close_rule(const std::string &name);
 const char *close_rule_name(CloseRule rule);
+
+
+// ---- catalogue blob (layout: lib/include/starcal_catalog_format.h) -------------------
+
+/** Everything that determines a catalogue. Defaults: the reference sensor. */
+struct Options {
+    std::string hip2_path;              // empty: find_hip2_dat()
+    double epoch_jyear = 2027.0;        // epoch of the directions [Julian year]
+    double mag_limit = 6.0;             // keep entries with Hp <= this
+    double companion_mag_limit = -100;  // see build_star_list (below mag_limit: off)
+    SensorGeometry sensor;              // sizes the pair index and the close radius
+    double close_px = 2.0;              // close-pair radius [pixel-equivalents]
+    CloseRule rule = CloseRule::merge;  // what happens to close pairs
+    double max_pair_angle_rad = 0.0;    // pair index limit; 0: field width of the sensor
+    double cell_deg = 3.0;              // sky-cell size (declination band height) [deg]
+    int kvec_bins = 0;                  // k-vector bins; 0: about one per 32 pairs
+};
+
+/** Close-pair radius of the options [rad] (close_px at the plate scale). */
+double close_radius_rad(const Options &o);
+/** Maximum pair angle of the options [rad]. */
+double max_pair_angle_rad(const Options &o);
+
+/** Section sizes of a blob [bytes]. */
+struct BlobSizes {
+    std::size_t header = 0, stars = 0, hip_order = 0, cells = 0, pairs = 0, kvec = 0,
+                crc = 0, total = 0;
+    std::size_t star_count = 0, pair_count = 0, cell_count = 0, kvec_bins = 0;
+};
+
+/** A built catalogue: its entries (blob order) and the blob bytes. */
+struct Catalog {
+    std::vector<SkyEntry> entries;  // index i = catalogue index i
+    std::vector<uint8_t> blob;
+    BlobSizes sizes;
+};
+
+/**
+ * Encodes entries (already in catalogue order: brightest first) into a blob.
+ * @throws std::invalid_argument on bad options or more than 65535 entries.
+ */
+std::vector<uint8_t> encode_blob(const std::vector<SkyEntry> &entries, const Options &o,
+                                 BlobSizes *sizes);
+
+/** Reads hip2.dat (o.hip2_path or find_hip2_dat()) and builds the catalogue. */
+Catalog build_catalog(const Options &o);
+/** Builds from already parsed stars. */
+Catalog build_catalog(const std::vector<Hip2Star> &stars, const Options &o);
+
+/** C source defining `const uint8_t <symbol>[]` and `const size_t <symbol>_len`. */
+std::string blob_to_c_source(const std::vector<uint8_t> &blob, const std::string &symbol);
+
+/**
+ * --dump-csv: header `hip,ra_rad,dec_rad,hp_mag,flags,members`, one row per entry in
+ * catalogue order; ra/dec from the stored unit vector (%.17g), hp_mag the stored
+ * milli-magnitude value, members the member HIPs separated by ';'.
+ */
+void write_dump_csv(std::ostream &os, const std::vector<SkyEntry> &entries);
+
+/**
+ * Options from a dataset's sensor.json (CONVENTIONS §5): width, height, pitch_mm,
+ * camera.f_mm and, if present and not null, catalog_epoch_jyear; other fields of @p base
+ * are kept. @throws std::runtime_error naming the file and the field.
+ */
+Options options_from_sensor_json(const std::string &path, Options base = Options());
+
+/** Writes bytes to a file atomically (temporary + rename). @throws std::runtime_error. */
+void write_file(const std::string &path, const std::vector<uint8_t> &bytes);
+/** Reads a whole file. @throws std::runtime_error. */
+std::vector<uint8_t> read_file(const std::string &path);
+
+/** $XDG_CACHE_HOME/starcal, else $HOME/.cache/starcal. */
+std::string cache_dir();
+
+/**
+ * Path of a catalogue blob matching @p o: the build's default blob when the options equal
+ * the defaults (and that file is valid), else a blob under cache_dir() named by a hash of
+ * the options and of hip2.dat's size and modification time, built (and validated with
+ * starcal_catalog_init) on first use. @throws std::runtime_error.
+ */
+std::string cached_catalog_for(const Options &o);
+
+/** Path of the default blob generated at build time ("" if unknown). */
+std::string default_catalog_path();
 
 }  // namespace starcal_catgen

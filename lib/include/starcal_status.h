@@ -52,6 +52,7 @@ typedef int32_t starcal_status_t;
 #define STARCAL_ERR_CATALOG_SIZE (-302)      /**< Blob length inconsistent with its header. */
 #define STARCAL_ERR_CATALOG_CRC (-303)       /**< Blob CRC-32 mismatch. */
 #define STARCAL_ERR_CATALOG_NOT_FOUND (-304) /**< No star with that identifier. */
+#define STARCAL_ERR_CATALOG_CORRUPT (-305)   /**< Blob CRC correct but its content inconsistent. */
 
 /* ---- centroid, -400 .. -499 -------------------------------------------------------- */
 #define STARCAL_ERR_CENTROID_FRAME (-400)    /**< Frame view invalid (size, stride, depth). */

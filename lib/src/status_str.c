@@ -30,6 +30,7 @@ static const status_text_t k_texts[] = {
     {STARCAL_ERR_CATALOG_SIZE, "catalogue blob: inconsistent size"},
     {STARCAL_ERR_CATALOG_CRC, "catalogue blob: CRC mismatch"},
     {STARCAL_ERR_CATALOG_NOT_FOUND, "catalogue: star not found"},
+    {STARCAL_ERR_CATALOG_CORRUPT, "catalogue blob: inconsistent content"},
     {STARCAL_ERR_CENTROID_FRAME, "centroid: invalid frame view"},
     {STARCAL_ERR_IDENTIFY_TOO_FEW, "identify: too few spots"},
     {STARCAL_ERR_ATTITUDE_TOO_FEW, "attitude: fewer than two vector pairs"},
