@@ -20,4 +20,25 @@
 #error "STARCAL_MAX_DENSE must be in 4..64"
 #endif
 
+
+/* ---- gyro and correlation window (lib/gyro.c, lib/window.c) ----------------------- */
+/** Frames one correlation window holds (2500 = 500 s at 5 Hz); 2..65535 (the frame index
+ * of an observation is 16 bit). 48 bytes each. */
+#ifndef STARCAL_MAX_WINDOW_FRAMES
+#define STARCAL_MAX_WINDOW_FRAMES 2500
+#endif
+
+/** Star images (observations) one window holds (15 per frame at default); 1..2^31.
+ * 12 bytes each. */
+#ifndef STARCAL_MAX_WINDOW_OBS
+#define STARCAL_MAX_WINDOW_OBS 37500
+#endif
+
+#if STARCAL_MAX_WINDOW_FRAMES < 2 || STARCAL_MAX_WINDOW_FRAMES > 65535
+#error "STARCAL_MAX_WINDOW_FRAMES must be in 2..65535"
+#endif
+#if STARCAL_MAX_WINDOW_OBS < 1 || STARCAL_MAX_WINDOW_OBS > 2147483647
+#error "STARCAL_MAX_WINDOW_OBS must be in 1..2^31-1"
+#endif
+
 #endif /* STARCAL_CONFIG_H */

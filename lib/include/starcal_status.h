@@ -72,6 +72,7 @@ typedef int32_t starcal_status_t;
 /* ---- window, -800 .. -899 ---------------------------------------------------------- */
 #define STARCAL_ERR_WINDOW_CLOSED (-800)     /**< Window already closed; no more data taken. */
 #define STARCAL_ERR_WINDOW_FULL (-801)       /**< Capacity reached; window closed. */
+#define STARCAL_ERR_WINDOW_TIME (-802)       /**< Frame time not after the previous frame's. */
 
 /* ---- lm, -900 .. -999 -------------------------------------------------------------- */
 #define STARCAL_ERR_LM_NO_PARAMS (-900)      /**< No free parameter to estimate. */

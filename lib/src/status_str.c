@@ -40,6 +40,7 @@ static const status_text_t k_texts[] = {
     {STARCAL_ERR_GYRO_OUT_OF_SPAN, "gyro: time outside the sampled span"},
     {STARCAL_ERR_WINDOW_CLOSED, "window: closed"},
     {STARCAL_ERR_WINDOW_FULL, "window: capacity reached"},
+    {STARCAL_ERR_WINDOW_TIME, "window: frame time not after the previous frame"},
     {STARCAL_ERR_LM_NO_PARAMS, "lm: no free parameter"},
     {STARCAL_ERR_CALIB_NOT_READY, "calib: no result ready"},
     {STARCAL_ERR_CALIB_REJECTED, "calib: result rejected by acceptance gates"},
