@@ -34,6 +34,16 @@
 #define STARCAL_MAX_WINDOW_OBS 37500
 #endif
 
+/** Gyro samples kept for queries (64 bytes each; 128 = 1.28 s at 100 Hz): a frame's
+ * attitude can be asked for while its time is within the newest HISTORY - 6 samples;
+ * 16..65536. */
+#ifndef STARCAL_GYRO_HISTORY
+#define STARCAL_GYRO_HISTORY 128
+#endif
+
+#if STARCAL_GYRO_HISTORY < 16 || STARCAL_GYRO_HISTORY > 65536
+#error "STARCAL_GYRO_HISTORY must be in 16..65536"
+#endif
 #if STARCAL_MAX_WINDOW_FRAMES < 2 || STARCAL_MAX_WINDOW_FRAMES > 65535
 #error "STARCAL_MAX_WINDOW_FRAMES must be in 2..65535"
 #endif
