@@ -21,6 +21,10 @@ endif()
 target_include_directories(starcal_host ${_vis} ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(starcal_host ${_vis} starcal Eigen3::Eigen
   nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+# The simulator reads Hipparcos-2 through the catalogue's host library.
+if(TARGET starcal_catgen)
+  target_link_libraries(starcal_host ${_vis} starcal_catgen)
+endif()
 
 # The CLI: main.cpp dispatches to subcommands; each cmd_*.cpp registers itself.
 file(GLOB STARCAL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

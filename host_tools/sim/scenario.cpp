@@ -185,11 +185,16 @@ Scenario parse_scenario(const std::string &text, const std::string &source)
         if (!s.is_number_unsigned()) root.fail("seed", "must be a non-negative integer");
         sc.seed = s.get<uint64_t>();
     }
+    double merge_rad = -1.0, merge_px = 3.0;
     if (root.has("catalog")) {
         const Obj c = root.sub("catalog");
         sc.hip2_path = c.str("hip2_path", "");
         sc.catalog_epoch_jyear = c.num("epoch_jyear", 2027.0, 1900.0, 2200.0);
-        sc.merge_radius_rad = c.num("merge_radius_arcsec", 0.0, 0.0, 3600.0) * kArcsec;
+        if (c.has("merge_radius_arcsec") && c.has("merge_radius_px"))
+            c.fail("merge_radius_px", "give merge_radius_arcsec or merge_radius_px, not both");
+        if (c.has("merge_radius_arcsec"))
+            merge_rad = c.num_req("merge_radius_arcsec", 0.0, 3600.0) * kArcsec;
+        merge_px = c.num("merge_radius_px", merge_px, 0.0, 1000.0);
         c.done();
     }
     {
@@ -221,6 +226,10 @@ Scenario parse_scenario(const std::string &text, const std::string &source)
         ss.frames = static_cast<uint32_t>(s.num("frames", 450, 1, 1e7));
         s.done();
     }
+    // Merge radius in pixels converts at the true camera's plate scale.
+    sc.merge_radius_rad = merge_rad >= 0.0 ? merge_rad
+                                           : merge_px * 0.5 * (sc.sensor.pu_mm + sc.sensor.pv_mm) /
+                                                 sc.sensor.camera_true.f_mm;
     if (root.has("gyro")) {
         const Obj g = root.sub("gyro");
         GyroSpec &gs = sc.gyro;
@@ -371,6 +380,8 @@ Scenario preset_scenario(const std::string &name)
     sc.name = name;
     sc.seed = 1;
     sc.flux0_e_s = 1.3e7;  // Hp 2.14 -> 2.7e5 e- in 0.15 s, as the sample datasets
+    // Close pairs within 3 px at the Table-1 plate scale (6.45 um / 25.6 mm) are one spot.
+    sc.merge_radius_rad = 3.0 * 0.00645 / 25.6;
     if (name == "paper" || name == "paper-mems") {
         table1_sensor(sc.sensor);
         sc.sensor.q_sg_true = euler_zyx_quat(-3 * kDeg, -29 * kDeg, -170 * kDeg);

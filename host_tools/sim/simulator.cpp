@@ -97,24 +97,22 @@ struct Spot {
 
 const std::vector<Star> &scenario_stars(const Scenario &sc, bool merged)
 {
-    static std::map<std::tuple<std::string, double, double, double, bool, double, double, double>,
+    static std::map<std::tuple<std::string, double, double, double, double, double, double>,
                     std::unique_ptr<std::vector<Star>>>
         cache;
-    const std::string path = sc.hip2_path.empty() ? default_hip2_path() : sc.hip2_path;
     const Eigen::Vector3d v = sc.observer_velocity_km_s.value_or(Eigen::Vector3d::Zero());
-    const auto key = std::make_tuple(path, sc.catalog_epoch_jyear, sc.sensor.mag_limit,
-                                     merged ? sc.merge_radius_rad : -1.0, merged, v.x(), v.y(),
-                                     v.z());
+    const auto key = std::make_tuple(sc.hip2_path, sc.catalog_epoch_jyear, sc.sensor.mag_limit,
+                                     merged ? sc.merge_radius_rad : -1.0, v.x(), v.y(), v.z());
     auto it = cache.find(key);
     if (it != cache.end()) return *it->second;
-    std::vector<Star> stars = load_hip2(path, sc.catalog_epoch_jyear, sc.sensor.mag_limit);
+    std::vector<Star> stars = sky_stars(sc.hip2_path, sc.catalog_epoch_jyear,
+                                        sc.sensor.mag_limit, sc.merge_radius_rad, merged);
     if (sc.observer_velocity_km_s) {
         // Stellar aberration, first order in v/c: u' = normalize(u + v/c) (error below
-        // (v/c)^2 ~ 1e-8 rad for orbital speeds).
+        // (v/c)^2 ~ 1e-9 rad at orbital speeds).
         const Eigen::Vector3d beta = *sc.observer_velocity_km_s / kLightKmS;
         for (Star &s : stars) s.u_i = (s.u_i + beta).normalized();
     }
-    if (merged) stars = merge_close_pairs(stars, sc.merge_radius_rad);
     auto ins = cache.emplace(key, std::make_unique<std::vector<Star>>(std::move(stars)));
     return *ins.first->second;
 }
