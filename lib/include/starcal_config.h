@@ -20,4 +20,72 @@
 #error "STARCAL_MAX_DENSE must be in 4..64"
 #endif
 
+/* ---- centroid ----------------------------------------------------------------------
+ * Working memory of starcal_centroid_ctx_t. RAM at the defaults is reported by
+ * starcal_centroid_context_bytes() (benchmarks/centroid/RESULTS.md). */
+/** Spots kept per frame (brightest first); also the most identification receives. */
+#ifndef STARCAL_MAX_SPOTS
+#define STARCAL_MAX_SPOTS 128
+#endif
+/** Region labels alive at once (regions crossing one row plus merges in that row). */
+#ifndef STARCAL_CENTROID_MAX_LABELS
+#define STARCAL_CENTROID_MAX_LABELS 512
+#endif
+/** Runs of above-threshold pixels in one row. */
+#ifndef STARCAL_CENTROID_MAX_RUNS
+#define STARCAL_CENTROID_MAX_RUNS 1024
+#endif
+/** Largest spot in on-pixels (larger regions are rejected as too large). */
+#ifndef STARCAL_CENTROID_MAX_SPOT_PIXELS
+#define STARCAL_CENTROID_MAX_SPOT_PIXELS 4096
+#endif
+/** Rejected candidates stored per frame (all are counted). */
+#ifndef STARCAL_CENTROID_MAX_REJECTED
+#define STARCAL_CENTROID_MAX_REJECTED 256
+#endif
+/** Background tiles per frame (tiles_x * tiles_y). */
+#ifndef STARCAL_CENTROID_MAX_TILES
+#define STARCAL_CENTROID_MAX_TILES 1024
+#endif
+/** Background samples per tile ((tile_px / sample_step_px)^2). */
+#ifndef STARCAL_CENTROID_MAX_TILE_SAMPLES
+#define STARCAL_CENTROID_MAX_TILE_SAMPLES 1024
+#endif
+/** Largest frame width or height [px]. */
+#ifndef STARCAL_CENTROID_MAX_DIM
+#define STARCAL_CENTROID_MAX_DIM 4096
+#endif
+/** Largest half-size of the refinement window [px] (window 2h+1 square). */
+#ifndef STARCAL_CENTROID_MAX_FIT_HALF
+#define STARCAL_CENTROID_MAX_FIT_HALF 12
+#endif
+
+#if STARCAL_MAX_SPOTS < 1 || STARCAL_MAX_SPOTS > 4096
+#error "STARCAL_MAX_SPOTS must be in 1..4096"
+#endif
+#if STARCAL_CENTROID_MAX_LABELS < 4 || STARCAL_CENTROID_MAX_LABELS > 65535
+#error "STARCAL_CENTROID_MAX_LABELS must be in 4..65535"
+#endif
+#if STARCAL_CENTROID_MAX_RUNS < 2 || STARCAL_CENTROID_MAX_RUNS > 32768
+#error "STARCAL_CENTROID_MAX_RUNS must be in 2..32768"
+#endif
+#if STARCAL_CENTROID_MAX_SPOT_PIXELS < 1 || STARCAL_CENTROID_MAX_SPOT_PIXELS > 16777216
+#error "STARCAL_CENTROID_MAX_SPOT_PIXELS must be in 1..2^24"
+#endif
+#if STARCAL_CENTROID_MAX_REJECTED < 1 || STARCAL_CENTROID_MAX_REJECTED > 65535
+#error "STARCAL_CENTROID_MAX_REJECTED must be in 1..65535"
+#endif
+#if STARCAL_CENTROID_MAX_TILES < 1 || STARCAL_CENTROID_MAX_TILES > 65536
+#error "STARCAL_CENTROID_MAX_TILES must be in 1..65536"
+#endif
+#if STARCAL_CENTROID_MAX_TILE_SAMPLES < 16 || STARCAL_CENTROID_MAX_TILE_SAMPLES > 65536
+#error "STARCAL_CENTROID_MAX_TILE_SAMPLES must be in 16..65536"
+#endif
+#if STARCAL_CENTROID_MAX_DIM < 16 || STARCAL_CENTROID_MAX_DIM > 65535
+#error "STARCAL_CENTROID_MAX_DIM must be in 16..65535"
+#endif
+#if STARCAL_CENTROID_MAX_FIT_HALF < 2 || STARCAL_CENTROID_MAX_FIT_HALF > 32
+#error "STARCAL_CENTROID_MAX_FIT_HALF must be in 2..32"
+#endif
+
 #endif /* STARCAL_CONFIG_H */

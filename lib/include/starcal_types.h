@@ -15,6 +15,9 @@ extern "C" {
 #define STARCAL_SPOT_SATURATED 0x0001u  /**< at least one pixel at full scale */
 #define STARCAL_SPOT_EDGE 0x0002u       /**< touches the detector border */
 #define STARCAL_SPOT_BLENDED 0x0004u    /**< more than one peak: possibly two stars */
+#define STARCAL_SPOT_TOO_SMALL 0x0008u  /**< fewer pixels than the configured minimum */
+#define STARCAL_SPOT_TOO_LARGE 0x0010u  /**< more pixels than the configured maximum */
+#define STARCAL_SPOT_FALLBACK 0x0020u   /**< sub-pixel refinement failed: plainer method used */
 
 /**
  * One measured star spot: output of centroiding, input of identification. Positions are

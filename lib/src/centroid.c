@@ -1,0 +1,1289 @@
+// Centroiding: background per tile, one-pass run-length connected regions with a bounded
+// union-find label pool, candidate tests, and sub-pixel refinement in a small window.
+#include "starcal_centroid.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "starcal_math.h"
+#include "starcal_port.h"
+
+#define CTX_MAGIC 0x43454E54u
+#define NO_LABEL 0xFFFFu
+
+enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
+
+// Standard deviation of a unit Gaussian truncated at +-3 sigma:
+// sqrt(1 - 2*3*phi(3) / (1 - 2*Phi(-3))) = 0.98658 (clipped-sigma correction).
+#define CLIP_K 3.0f
+#define CLIP_SIGMA_CORR 0.98658f
+// 1.4826 * MAD estimates a Gaussian sigma (MAD = 0.67449 sigma).
+#define MAD_TO_SIGMA 1.4826f
+#define SQRT2 1.4142135623730951
+#define INV_SQRT_2PI 0.3989422804014327
+// Gauss fit: bounds, iteration limits and the convergence step [px].
+#define FIT_MAX_ITER 30
+#define FIT_MAX_TRIES 8
+#define FIT_STEP_TOL_PX 1e-6
+#define FIT_SIGMA_MIN_PX 0.2
+#define FIT_SIGMA_MAX_PX 8.0
+#define WIN_MAX_ITER 30
+#define WIN_STEP_TOL_PX2 1e-10
+#define BLEND_MIN_SEP_PX 2
+
+/* ---- configuration ----------------------------------------------------------------- */
+
+void starcal_centroid_config_default(starcal_centroid_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    cfg->tile_px = 64u;
+    cfg->sample_step_px = 4u;
+    cfg->k_sigma = 5.0f;
+    cfg->min_noise_adu = 0.5f;
+    cfg->gain_e_per_adu = 1.0f;
+    cfg->saturation_adu = 0u;
+    cfg->min_pixels = 1u;
+    cfg->max_pixels = STARCAL_CENTROID_MAX_SPOT_PIXELS;
+    cfg->min_sharp_ratio = 0.12f;
+    cfg->max_elongation = 3.0f;
+    cfg->trail_min_pixels = 3u;
+    cfg->method = STARCAL_CENTROID_GAUSS_FIT;
+    cfg->fit_half_px = 4u;
+    cfg->blend_contrast = 0.1f;
+}
+
+static int finite_f(float x)
+{
+    return isfinite(x) ? 1 : 0;
+}
+
+starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
+                                       const starcal_centroid_config_t *cfg)
+{
+    if (ctx == NULL || cfg == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (!finite_f(cfg->k_sigma) || !finite_f(cfg->min_noise_adu) ||
+        !finite_f(cfg->gain_e_per_adu) || !finite_f(cfg->min_sharp_ratio) ||
+        !finite_f(cfg->max_elongation) || !finite_f(cfg->blend_contrast)) {
+        return STARCAL_ERR_NONFINITE;
+    }
+    const uint32_t per_side =
+        cfg->sample_step_px > 0u ? ((uint32_t)cfg->tile_px + cfg->sample_step_px - 1u) /
+                                       cfg->sample_step_px
+                                 : 0u;
+    if (cfg->tile_px < 4u || cfg->tile_px > 512u || cfg->sample_step_px < 1u ||
+        cfg->sample_step_px > 16u || per_side * per_side > STARCAL_CENTROID_MAX_TILE_SAMPLES ||
+        cfg->k_sigma < 1.0f || cfg->k_sigma > 100.0f || cfg->min_noise_adu < 0.1f ||
+        cfg->min_noise_adu > 1000.0f || cfg->gain_e_per_adu < 0.01f ||
+        cfg->gain_e_per_adu > 1000.0f || cfg->saturation_adu > 65535u ||
+        cfg->min_pixels < 1u || cfg->max_pixels < cfg->min_pixels ||
+        cfg->max_pixels > STARCAL_CENTROID_MAX_SPOT_PIXELS || cfg->min_sharp_ratio < 0.0f ||
+        cfg->min_sharp_ratio > 1.0f || !(cfg->max_elongation > 1.0f) ||
+        cfg->trail_min_pixels < 1u || cfg->fit_half_px < 2u ||
+        cfg->fit_half_px > STARCAL_CENTROID_MAX_FIT_HALF || cfg->blend_contrast < 0.0f ||
+        cfg->blend_contrast > 1.0f) {
+        return STARCAL_ERR_CONFIG;
+    }
+    switch (cfg->method) {
+    case STARCAL_CENTROID_MEAN:
+    case STARCAL_CENTROID_WINDOWED:
+    case STARCAL_CENTROID_GAUSS_FIT:
+        break;
+    default:
+        return STARCAL_ERR_CONFIG;
+    }
+    memset(ctx, 0, sizeof *ctx);
+    ctx->cfg = *cfg;
+    ctx->magic = CTX_MAGIC;
+    return STARCAL_OK;
+}
+
+uint32_t starcal_centroid_context_bytes(void)
+{
+    return (uint32_t)sizeof(starcal_centroid_ctx_t);
+}
+
+/* ---- pixel access ------------------------------------------------------------------ */
+
+static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
+{
+    const size_t i = (size_t)y * f->stride_px + x;
+    return f->data8 != NULL ? (uint32_t)f->data8[i] : (uint32_t)f->data16[i];
+}
+
+/* ---- background -------------------------------------------------------------------- */
+
+// k-th smallest of a[0..n-1] (partially reorders a). Iterative Hoare quickselect with a
+// median-of-three pivot; each round shrinks [lo, hi], so it ends after at most n rounds.
+static uint16_t select_kth(uint16_t *a, uint32_t n, uint32_t k)
+{
+    uint32_t lo = 0u;
+    uint32_t hi = n - 1u;
+    for (uint32_t guard = 0u; guard < n && lo < hi; ++guard) {
+        const uint32_t mid = lo + (hi - lo) / 2u;
+        uint16_t x = a[lo];
+        uint16_t y = a[mid];
+        uint16_t z = a[hi];
+        uint16_t pivot = (x < y) ? ((y < z) ? y : ((x < z) ? z : x))
+                                 : ((x < z) ? x : ((y < z) ? z : y));
+        uint32_t i = lo;
+        uint32_t j = hi;
+        while (i <= j) {
+            while (a[i] < pivot) {
+                ++i;
+            }
+            while (a[j] > pivot) {
+                --j;
+            }
+            if (i <= j) {
+                const uint16_t t = a[i];
+                a[i] = a[j];
+                a[j] = t;
+                ++i;
+                if (j == 0u) {
+                    break;
+                }
+                --j;
+            }
+        }
+        if (k <= j) {
+            hi = j;
+        } else if (k >= i) {
+            lo = i;
+        } else {
+            break;
+        }
+    }
+    return a[k];
+}
+
+// Tile statistics: median and MAD of the subsample, then two rounds of 3-sigma clipping
+// (mean and corrected standard deviation of the samples within 3 sigma).
+static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
+{
+    const starcal_frame_view_t *f = &ctx->frame;
+    const uint32_t t = ctx->cfg.tile_px;
+    const uint32_t s = ctx->cfg.sample_step_px;
+    const uint32_t x0 = tx * t;
+    const uint32_t y0 = ty * t;
+    const uint32_t x1 = (x0 + t < f->width_px) ? x0 + t : f->width_px;
+    const uint32_t y1 = (y0 + t < f->height_px) ? y0 + t : f->height_px;
+    const uint32_t offx = (s / 2u < x1 - x0) ? s / 2u : 0u;
+    const uint32_t offy = (s / 2u < y1 - y0) ? s / 2u : 0u;
+    uint32_t n = 0u;
+    for (uint32_t y = y0 + offy; y < y1; y += s) {
+        for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
+            const uint32_t v = px_at(f, x, y);
+            ctx->samples[n++] = (uint16_t)v;
+        }
+    }
+    STARCAL_ASSERT(n > 0u);
+    const uint16_t med = select_kth(ctx->samples, n, n / 2u);
+    for (uint32_t i = 0u; i < n; ++i) {
+        const int32_t d = (int32_t)ctx->samples[i] - (int32_t)med;
+        ctx->samples_dev[i] = (uint16_t)(d < 0 ? -d : d);
+    }
+    const uint16_t mad = select_kth(ctx->samples_dev, n, n / 2u);
+    const float floor_sigma = ctx->cfg.min_noise_adu;
+    float c = (float)med;
+    float sig = MAD_TO_SIGMA * (float)mad;
+    if (sig < floor_sigma) {
+        sig = floor_sigma;
+    }
+    for (int round = 0; round < 2; ++round) {
+        const float lo = c - CLIP_K * sig;
+        const float hi = c + CLIP_K * sig;
+        double s1 = 0.0;
+        double s2 = 0.0;
+        uint32_t m = 0u;
+        for (uint32_t i = 0u; i < n; ++i) {
+            const float v = (float)ctx->samples[i];
+            if (v >= lo && v <= hi) {
+                s1 += (double)v;
+                s2 += (double)v * (double)v;
+                ++m;
+            }
+        }
+        if (m == 0u) {
+            break;
+        }
+        const double mean = s1 / (double)m;
+        double var = s2 / (double)m - mean * mean;
+        if (var < 0.0) {
+            var = 0.0;
+        }
+        c = (float)mean;
+        sig = (float)sqrt(var) / CLIP_SIGMA_CORR;
+        if (sig < floor_sigma) {
+            sig = floor_sigma;
+        }
+    }
+    ctx->tile_bg[ty * ctx->tiles_x + tx] = c;
+    ctx->tile_noise[ty * ctx->tiles_x + tx] = sig;
+}
+
+// Centre coordinate of tile index i along an axis of length len with tile side t.
+static float tile_centre(uint32_t i, uint32_t t, uint32_t len)
+{
+    const uint32_t start = i * t;
+    const uint32_t size = (start + t <= len) ? t : len - start;
+    return (float)start + 0.5f * (float)(size - 1u);
+}
+
+// Interpolation cell along one axis: tiles i0, i1 and weight w of i1 at coordinate c.
+static void axis_interp(float c, uint32_t n_tiles, uint32_t t, uint32_t len, uint32_t *i0,
+                        uint32_t *i1, float *w)
+{
+    const float c0 = tile_centre(0u, t, len);
+    const float cl = tile_centre(n_tiles - 1u, t, len);
+    if (n_tiles == 1u || c <= c0) {
+        *i0 = 0u;
+        *i1 = 0u;
+        *w = 0.0f;
+        return;
+    }
+    if (c >= cl) {
+        *i0 = n_tiles - 1u;
+        *i1 = n_tiles - 1u;
+        *w = 0.0f;
+        return;
+    }
+    uint32_t i = (uint32_t)((c - c0) / (float)t);
+    if (i > n_tiles - 2u) {
+        i = n_tiles - 2u;
+    }
+    const float a = tile_centre(i, t, len);
+    const float b = tile_centre(i + 1u, t, len);
+    *i0 = i;
+    *i1 = i + 1u;
+    *w = (c - a) / (b - a);
+    if (*w < 0.0f) {
+        *w = 0.0f;
+    } else if (*w > 1.0f) {
+        *w = 1.0f;
+    }
+}
+
+// Bilinear background and noise at (u, v) from the tile grid.
+static void bg_at(const starcal_centroid_ctx_t *ctx, float u, float v, float *bg, float *noise)
+{
+    const uint32_t t = ctx->cfg.tile_px;
+    uint32_t x0, x1, y0, y1;
+    float wx, wy;
+    axis_interp(u, ctx->tiles_x, t, ctx->frame.width_px, &x0, &x1, &wx);
+    axis_interp(v, ctx->tiles_y, t, ctx->frame.height_px, &y0, &y1, &wy);
+    const uint32_t nx = ctx->tiles_x;
+    const float b00 = ctx->tile_bg[y0 * nx + x0], b01 = ctx->tile_bg[y0 * nx + x1];
+    const float b10 = ctx->tile_bg[y1 * nx + x0], b11 = ctx->tile_bg[y1 * nx + x1];
+    const float n00 = ctx->tile_noise[y0 * nx + x0], n01 = ctx->tile_noise[y0 * nx + x1];
+    const float n10 = ctx->tile_noise[y1 * nx + x0], n11 = ctx->tile_noise[y1 * nx + x1];
+    *bg = (1.0f - wy) * ((1.0f - wx) * b00 + wx * b01) + wy * ((1.0f - wx) * b10 + wx * b11);
+    *noise = (1.0f - wy) * ((1.0f - wx) * n00 + wx * n01) + wy * ((1.0f - wx) * n10 + wx * n11);
+}
+
+// Per-row levels: background and threshold per tile column, interpolated along v.
+static void row_levels(starcal_centroid_ctx_t *ctx, uint32_t y)
+{
+    uint32_t y0, y1;
+    float wy;
+    axis_interp((float)y, ctx->tiles_y, ctx->cfg.tile_px, ctx->frame.height_px, &y0, &y1, &wy);
+    const uint32_t nx = ctx->tiles_x;
+    const float k = ctx->cfg.k_sigma;
+    for (uint32_t tx = 0u; tx < nx; ++tx) {
+        const float bg = (1.0f - wy) * ctx->tile_bg[y0 * nx + tx] + wy * ctx->tile_bg[y1 * nx + tx];
+        const float nz =
+            (1.0f - wy) * ctx->tile_noise[y0 * nx + tx] + wy * ctx->tile_noise[y1 * nx + tx];
+        ctx->row_bg[tx] = (int32_t)floorf(bg);
+        ctx->row_thr[tx] = (int32_t)floorf(bg + k * nz);
+        ctx->row_noise[tx] = nz;
+    }
+}
+
+/* ---- regions ----------------------------------------------------------------------- */
+
+static uint16_t find_root(const starcal_centroid_ctx_t *ctx, uint16_t i)
+{
+    for (uint32_t guard = 0u; guard < STARCAL_CENTROID_MAX_LABELS; ++guard) {
+        const uint16_t p = ctx->regions[i].parent;
+        if (p == i) {
+            return i;
+        }
+        i = p;
+    }
+    STARCAL_ASSERT(0);
+    return i;
+}
+
+static void region_merge(starcal_centroid_ctx_t *ctx, uint16_t keep, uint16_t gone)
+{
+    starcal_centroid_region_t *a = &ctx->regions[keep];
+    starcal_centroid_region_t *b = &ctx->regions[gone];
+    a->sw += b->sw;
+    a->swx += b->swx;
+    a->swy += b->swy;
+    a->swxx += b->swxx;
+    a->swyy += b->swyy;
+    a->swxy += b->swxy;
+    a->sx += b->sx;
+    a->sy += b->sy;
+    a->n_pix += b->n_pix;
+    a->n_sat += b->n_sat;
+    if (b->peak > a->peak) {
+        a->peak = b->peak;
+        a->peak_x = b->peak_x;
+        a->peak_y = b->peak_y;
+    }
+    if (b->x_min < a->x_min) {
+        a->x_min = b->x_min;
+    }
+    if (b->x_max > a->x_max) {
+        a->x_max = b->x_max;
+    }
+    if (b->y_min < a->y_min) {
+        a->y_min = b->y_min;
+    }
+    if (b->y_max > a->y_max) {
+        a->y_max = b->y_max;
+    }
+    if (b->last_row > a->last_row) {
+        a->last_row = b->last_row;
+    }
+    b->parent = keep;
+    b->state = REG_ALIAS;
+    STARCAL_ASSERT(ctx->n_aliases < STARCAL_CENTROID_MAX_LABELS);
+    ctx->aliases[ctx->n_aliases++] = gone;
+}
+
+// Sums of one run of on-pixels, accumulated while scanning.
+typedef struct {
+    int64_t sw, swx, swxx;
+    uint32_t peak, peak_x, n_sat;
+} run_sums_t;
+
+typedef struct {
+    starcal_centroid_run_t *prev;
+    uint32_t n_prev;
+    uint32_t pi;
+    starcal_centroid_run_t *cur;
+    uint32_t n_cur;
+} row_state_t;
+
+// Attach a finished run [x0, x1] of row y to the regions of the previous row (8-connected).
+static void end_run(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, uint32_t x0,
+                    uint32_t x1, const run_sums_t *r)
+{
+    while (rs->pi < rs->n_prev && (uint32_t)rs->prev[rs->pi].x1 + 1u < x0) {
+        ++rs->pi;
+    }
+    uint16_t label = NO_LABEL;
+    for (uint32_t j = rs->pi; j < rs->n_prev && (uint32_t)rs->prev[j].x0 <= x1 + 1u; ++j) {
+        const uint16_t root = find_root(ctx, rs->prev[j].label);
+        if (label == NO_LABEL) {
+            label = root;
+        } else if (root != label) {
+            region_merge(ctx, label, root);
+        }
+    }
+    starcal_centroid_region_t *g;
+    if (label == NO_LABEL) {
+        if (ctx->n_free == 0u) {
+            ctx->result.flags |= STARCAL_CENTROID_OVERFLOW_LABELS;
+            return;
+        }
+        label = ctx->free_list[--ctx->n_free];
+        g = &ctx->regions[label];
+        memset(g, 0, sizeof *g);
+        g->parent = label;
+        g->state = REG_ROOT;
+        g->x_min = (uint16_t)x0;
+        g->x_max = (uint16_t)x1;
+        g->y_min = (uint16_t)y;
+        g->y_max = (uint16_t)y;
+    } else {
+        g = &ctx->regions[label];
+    }
+    const int64_t yy = (int64_t)y;
+    const int64_t len = (int64_t)x1 - (int64_t)x0 + 1;
+    g->sw += r->sw;
+    g->swx += r->swx;
+    g->swy += yy * r->sw;
+    g->swxx += r->swxx;
+    g->swyy += yy * yy * r->sw;
+    g->swxy += yy * r->swx;
+    g->sx += len * ((int64_t)x0 + (int64_t)x1) / 2;
+    g->sy += len * yy;
+    g->n_pix += (uint32_t)len;
+    g->n_sat += r->n_sat;
+    if (r->peak > g->peak) {
+        g->peak = r->peak;
+        g->peak_x = (uint16_t)r->peak_x;
+        g->peak_y = (uint16_t)y;
+    }
+    if (x0 < g->x_min) {
+        g->x_min = (uint16_t)x0;
+    }
+    if (x1 > g->x_max) {
+        g->x_max = (uint16_t)x1;
+    }
+    g->y_max = (uint16_t)y;
+    g->last_row = (uint16_t)y;
+    if (rs->n_cur < STARCAL_CENTROID_MAX_RUNS) {
+        rs->cur[rs->n_cur].x0 = (uint16_t)x0;
+        rs->cur[rs->n_cur].x1 = (uint16_t)x1;
+        rs->cur[rs->n_cur].label = label;
+        ++rs->n_cur;
+    } else {
+        ctx->result.flags |= STARCAL_CENTROID_OVERFLOW_RUNS;
+    }
+}
+
+/* ---- candidate tests --------------------------------------------------------------- */
+
+// One axis of the hot-pixel test: both neighbours of the peak along (dx, dy) are below
+// ratio * peak - noise (all above background). Returns 0 when no neighbour exists.
+static int axis_sharp(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y, int dx, int dy,
+                      float bg, float noise, float peak_above)
+{
+    const starcal_frame_view_t *f = &ctx->frame;
+    float m = -1e30f;
+    int have = 0;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const int64_t nx = (int64_t)x + sgn * dx;
+        const int64_t ny = (int64_t)y + sgn * dy;
+        if (nx < 0 || ny < 0 || nx >= (int64_t)f->width_px || ny >= (int64_t)f->height_px) {
+            continue;
+        }
+        const float v = (float)px_at(f, (uint32_t)nx, (uint32_t)ny) - bg;
+        if (v > m) {
+            m = v;
+        }
+        have = 1;
+    }
+    if (!have) {
+        return 0;
+    }
+    return m < ctx->cfg.min_sharp_ratio * peak_above - noise ? 1 : 0;
+}
+
+static void store_reject(starcal_centroid_ctx_t *ctx, const starcal_centroid_reject_t *rj)
+{
+    starcal_centroid_result_t *res = &ctx->result;
+    ++res->n_rejected;
+    ++res->rejected_by_reason[rj->reason];
+    if (res->n_rejected_stored < STARCAL_CENTROID_MAX_REJECTED) {
+        ctx->rejects[res->n_rejected_stored++] = *rj;
+    } else {
+        res->flags |= STARCAL_CENTROID_OVERFLOW_REJECTED;
+    }
+}
+
+// Keep the brightest STARCAL_MAX_SPOTS accepted candidates (key = thresholded flux).
+static void store_spot(starcal_centroid_ctx_t *ctx, const starcal_centroid_spot_t *sp, float key)
+{
+    starcal_centroid_result_t *res = &ctx->result;
+    ++res->n_accepted;
+    if (res->n_spots < STARCAL_MAX_SPOTS) {
+        ctx->spots[res->n_spots] = *sp;
+        ctx->spot_key[res->n_spots] = key;
+        ++res->n_spots;
+        return;
+    }
+    res->flags |= STARCAL_CENTROID_OVERFLOW_SPOTS;
+    uint32_t imin = 0u;
+    for (uint32_t i = 1u; i < STARCAL_MAX_SPOTS; ++i) {
+        if (ctx->spot_key[i] < ctx->spot_key[imin]) {
+            imin = i;
+        }
+    }
+    if (key > ctx->spot_key[imin]) {
+        ctx->spots[imin] = *sp;
+        ctx->spot_key[imin] = key;
+    }
+}
+
+// A region is complete: compute its moments, test it, and keep or reject it.
+static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
+{
+    const starcal_centroid_region_t *g = &ctx->regions[label];
+    const starcal_frame_view_t *f = &ctx->frame;
+    ++ctx->result.n_regions;
+    float bg, noise;
+    bg_at(ctx, (float)g->peak_x, (float)g->peak_y, &bg, &noise);
+    // The pass weighted pixels by (value - floor(bg_row)); re-reference the sums to the
+    // interpolated background: w' = w - c with c = bg - floor(bg) (unweighted sums kept).
+    const double c = (double)bg - floor((double)bg);
+    const double sw = (double)g->sw - c * (double)g->n_pix;
+    double u, v;
+    if (sw > 0.0) {
+        u = ((double)g->swx - c * (double)g->sx) / sw;
+        v = ((double)g->swy - c * (double)g->sy) / sw;
+    } else {
+        u = (double)g->sx / (double)g->n_pix;
+        v = (double)g->sy / (double)g->n_pix;
+    }
+    // Second moments about the mean (weights w from the pass), plus 1/12 px^2 for the
+    // pixel size so a one-pixel-wide line of length L has axis ratio sqrt(L^2 + 1).
+    double elong = 1.0;
+    if (g->sw > 0) {
+        const double w = (double)g->sw;
+        const double mx = (double)g->swx / w;
+        const double my = (double)g->swy / w;
+        const double mxx = (double)g->swxx / w - mx * mx + 1.0 / 12.0;
+        const double myy = (double)g->swyy / w - my * my + 1.0 / 12.0;
+        const double mxy = (double)g->swxy / w - mx * my;
+        const double tr = 0.5 * (mxx + myy);
+        const double dd = sqrt(0.25 * (mxx - myy) * (mxx - myy) + mxy * mxy);
+        const double l2 = tr - dd;
+        if (l2 > 1e-9) {
+            elong = sqrt((tr + dd) / l2);
+        } else {
+            elong = 1e3;
+        }
+    }
+    uint16_t flags = 0u;
+    if (g->n_sat > 0u) {
+        flags |= STARCAL_SPOT_SATURATED;
+    }
+    if (g->x_min == 0u || g->y_min == 0u || (uint32_t)g->x_max + 1u == f->width_px ||
+        (uint32_t)g->y_max + 1u == f->height_px) {
+        flags |= STARCAL_SPOT_EDGE;
+    }
+    const float peak_above = (float)g->peak - bg;
+    int reason = -1;
+    if (g->n_pix > ctx->cfg.max_pixels) {
+        reason = STARCAL_CENTROID_REJ_TOO_LARGE;
+        flags |= STARCAL_SPOT_TOO_LARGE;
+    } else if (g->n_pix < ctx->cfg.min_pixels) {
+        reason = STARCAL_CENTROID_REJ_TOO_SMALL;
+        flags |= STARCAL_SPOT_TOO_SMALL;
+    } else if (ctx->cfg.min_sharp_ratio > 0.0f) {
+        const int sx = axis_sharp(ctx, g->peak_x, g->peak_y, 1, 0, bg, noise, peak_above);
+        const int sy = axis_sharp(ctx, g->peak_x, g->peak_y, 0, 1, bg, noise, peak_above);
+        if (sx && sy) {
+            reason = STARCAL_CENTROID_REJ_HOT_PIXEL;
+        } else if (sx || sy) {
+            reason = STARCAL_CENTROID_REJ_COSMIC;
+        }
+    }
+    if (reason < 0 && g->n_pix >= ctx->cfg.trail_min_pixels &&
+        elong > (double)ctx->cfg.max_elongation) {
+        reason = STARCAL_CENTROID_REJ_TRAIL;
+    }
+    if (reason >= 0) {
+        starcal_centroid_reject_t rj;
+        rj.u_px = (float)u;
+        rj.v_px = (float)v;
+        rj.flux = (float)sw;
+        rj.peak = peak_above;
+        rj.n_pix = g->n_pix;
+        rj.flags = flags;
+        rj.reason = (uint8_t)reason;
+        store_reject(ctx, &rj);
+        return;
+    }
+    starcal_centroid_spot_t sp;
+    memset(&sp, 0, sizeof sp);
+    sp.spot.u_px = u;
+    sp.spot.v_px = v;
+    sp.spot.flux = (float)sw;
+    sp.spot.peak = peak_above;
+    sp.spot.n_pix = (uint16_t)(g->n_pix > 65535u ? 65535u : g->n_pix);
+    sp.spot.flags = flags;
+    sp.u_mean_px = (float)u;
+    sp.v_mean_px = (float)v;
+    sp.flux_thr_adu = (float)sw;
+    sp.bg_adu = bg;
+    sp.noise_adu = noise;
+    sp.elongation = (float)elong;
+    sp.x_min = g->x_min;
+    sp.x_max = g->x_max;
+    sp.y_min = g->y_min;
+    sp.y_max = g->y_max;
+    sp.method = (uint8_t)STARCAL_CENTROID_MEAN;
+    sp.n_peaks = 1u;
+    store_spot(ctx, &sp, (float)sw);
+}
+
+// End of row y: finish the regions of row y-1 that row y did not continue, point the
+// current runs at their roots, and recycle the labels merged away during this row.
+static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, int last)
+{
+    for (uint32_t j = 0u; j < rs->n_prev; ++j) {
+        const uint16_t lab = rs->prev[j].label;
+        starcal_centroid_region_t *g = &ctx->regions[lab];
+        if (g->state == REG_ROOT && (last || (uint32_t)g->last_row != y)) {
+            finalize_region(ctx, lab);
+            g->state = REG_FREE;
+            ctx->free_list[ctx->n_free++] = lab;
+        }
+    }
+    for (uint32_t j = 0u; j < rs->n_cur; ++j) {
+        rs->cur[j].label = find_root(ctx, rs->cur[j].label);
+    }
+    for (uint32_t j = 0u; j < ctx->n_aliases; ++j) {
+        const uint16_t lab = ctx->aliases[j];
+        ctx->regions[lab].state = REG_FREE;
+        ctx->free_list[ctx->n_free++] = lab;
+    }
+    ctx->n_aliases = 0u;
+    starcal_centroid_run_t *t = rs->prev;
+    rs->prev = rs->cur;
+    rs->n_prev = rs->n_cur;
+    rs->cur = t;
+    rs->n_cur = 0u;
+    rs->pi = 0u;
+}
+
+// The pixel scan of one row for either pixel type. Pixels are compared against the
+// integer threshold of their tile column; only on-pixels do any further work.
+#define SCAN_ROW_BODY(PIX)                                                               \
+    do {                                                                                 \
+        uint32_t x = 0u;                                                                 \
+        int in_run = 0;                                                                  \
+        uint32_t run_x0 = 0u;                                                            \
+        run_sums_t rsum = {0, 0, 0, 0u, 0u, 0u};                                         \
+        for (uint32_t tx = 0u; tx < ctx->tiles_x; ++tx) {                                \
+            const int32_t thr = ctx->row_thr[tx];                                        \
+            const int32_t bgi = ctx->row_bg[tx];                                         \
+            const uint32_t xe = (tx + 1u) * t < w ? (tx + 1u) * t : w;                  \
+            for (; x < xe; ++x) {                                                        \
+                const int32_t val = (int32_t)(PIX)[x];                                   \
+                if (val > thr) {                                                         \
+                    if (!in_run) {                                                       \
+                        in_run = 1;                                                      \
+                        run_x0 = x;                                                      \
+                        rsum.sw = 0;                                                     \
+                        rsum.swx = 0;                                                    \
+                        rsum.swxx = 0;                                                   \
+                        rsum.peak = 0u;                                                  \
+                        rsum.peak_x = x;                                                 \
+                        rsum.n_sat = 0u;                                                 \
+                    }                                                                    \
+                    const int64_t wt = (int64_t)(val - bgi);                             \
+                    const int64_t xx = (int64_t)x;                                       \
+                    rsum.sw += wt;                                                       \
+                    rsum.swx += wt * xx;                                                 \
+                    rsum.swxx += wt * xx * xx;                                           \
+                    if ((uint32_t)val > rsum.peak) {                                     \
+                        rsum.peak = (uint32_t)val;                                       \
+                        rsum.peak_x = x;                                                 \
+                    }                                                                    \
+                    if ((uint32_t)val >= sat) {                                          \
+                        ++rsum.n_sat;                                                    \
+                    }                                                                    \
+                } else if (in_run) {                                                     \
+                    in_run = 0;                                                          \
+                    end_run(ctx, &rs, y, run_x0, x - 1u, &rsum);                         \
+                }                                                                        \
+            }                                                                            \
+        }                                                                                \
+        if (in_run) {                                                                    \
+            end_run(ctx, &rs, y, run_x0, w - 1u, &rsum);                                 \
+        }                                                                                \
+    } while (0)
+
+static void extract_regions(starcal_centroid_ctx_t *ctx)
+{
+    const starcal_frame_view_t *f = &ctx->frame;
+    const uint32_t w = f->width_px;
+    const uint32_t t = ctx->cfg.tile_px;
+    const uint32_t sat = ctx->sat_adu;
+    ctx->n_free = 0u;
+    for (uint32_t i = STARCAL_CENTROID_MAX_LABELS; i > 0u; --i) {
+        ctx->regions[i - 1u].state = REG_FREE;
+        ctx->free_list[ctx->n_free++] = (uint16_t)(i - 1u);
+    }
+    ctx->n_aliases = 0u;
+    row_state_t rs = {ctx->runs_a, 0u, 0u, ctx->runs_b, 0u};
+    for (uint32_t y = 0u; y < f->height_px; ++y) {
+        row_levels(ctx, y);
+        if (f->data8 != NULL) {
+            const uint8_t *row = f->data8 + (size_t)y * f->stride_px;
+            SCAN_ROW_BODY(row);
+        } else {
+            const uint16_t *row = f->data16 + (size_t)y * f->stride_px;
+            SCAN_ROW_BODY(row);
+        }
+        end_row(ctx, &rs, y, 0);
+    }
+    end_row(ctx, &rs, f->height_px, 1);
+}
+
+/* ---- refinement -------------------------------------------------------------------- */
+
+typedef struct {
+    int32_t xa, ya;     // window origin (frame coordinates of win[0])
+    uint32_t nx, ny;    // window size
+} window_t;
+
+// Copy a window of the frame around (cx, cy) into ctx->win; saturated pixels become -1.
+static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int32_t half,
+                        window_t *wd)
+{
+    const starcal_frame_view_t *f = &ctx->frame;
+    int32_t xa = cx - half, xb = cx + half, ya = cy - half, yb = cy + half;
+    if (xa < 0) {
+        xa = 0;
+    }
+    if (ya < 0) {
+        ya = 0;
+    }
+    if (xb > (int32_t)f->width_px - 1) {
+        xb = (int32_t)f->width_px - 1;
+    }
+    if (yb > (int32_t)f->height_px - 1) {
+        yb = (int32_t)f->height_px - 1;
+    }
+    wd->xa = xa;
+    wd->ya = ya;
+    wd->nx = (uint32_t)(xb - xa + 1);
+    wd->ny = (uint32_t)(yb - ya + 1);
+    for (uint32_t j = 0u; j < wd->ny; ++j) {
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const uint32_t val = px_at(f, (uint32_t)xa + i, (uint32_t)ya + j);
+            ctx->win[j * wd->nx + i] = val >= ctx->sat_adu ? -1.0f : (float)val;
+        }
+    }
+}
+
+// Pixel-integrated Gaussian along one axis (the PSF is separable):
+//   E_i = 1/2 [erf((i + 1/2 - c)/(sqrt2 s)) - erf((i - 1/2 - c)/(sqrt2 s))]
+//   dE_i/dc = phi(i - 1/2 - c) - phi(i + 1/2 - c),  phi(t) = exp(-t^2/(2 s^2))/(sqrt(2 pi) s)
+//   dE_i/ds = -[(i + 1/2 - c) phi(i + 1/2 - c) - (i - 1/2 - c) phi(i - 1/2 - c)] / s
+static void axis_terms(double c, double s, int32_t start, uint32_t n, double *e, double *dc,
+                       double *ds)
+{
+    const double k = 1.0 / (SQRT2 * s);
+    const double inv2s2 = 1.0 / (2.0 * s * s);
+    const double norm = INV_SQRT_2PI / s;
+    double t_lo = (double)start - 0.5 - c;
+    double erf_lo = erf(t_lo * k);
+    double phi_lo = norm * exp(-t_lo * t_lo * inv2s2);
+    for (uint32_t i = 0u; i < n; ++i) {
+        const double t_hi = t_lo + 1.0;
+        const double erf_hi = erf(t_hi * k);
+        const double phi_hi = norm * exp(-t_hi * t_hi * inv2s2);
+        e[i] = 0.5 * (erf_hi - erf_lo);
+        if (dc != NULL) {
+            dc[i] = phi_lo - phi_hi;
+            ds[i] = -(t_hi * phi_hi - t_lo * phi_lo) / s;
+        }
+        t_lo = t_hi;
+        erf_lo = erf_hi;
+        phi_lo = phi_hi;
+    }
+}
+
+// Weighted chi^2 of the model with parameters p = (x, y, F, s, B) over the window; the
+// weights come from the model `pw` (variance noise^2 + star signal / gain).
+static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const double p[5],
+                       const double pw[5], double noise2, double inv_gain)
+{
+    double *ex = ctx->ax_e[0];
+    double *ey = ctx->ax_e[1];
+    axis_terms(p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
+    axis_terms(p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
+    // Weights need the model at pw: recompute its axis terms into the derivative rows.
+    double *wx = ctx->ax_dc[0];
+    double *wy = ctx->ax_dc[1];
+    axis_terms(pw[0], pw[3], wd->xa, wd->nx, wx, NULL, NULL);
+    axis_terms(pw[1], pw[3], wd->ya, wd->ny, wy, NULL, NULL);
+    double chi2 = 0.0;
+    for (uint32_t j = 0u; j < wd->ny; ++j) {
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const float d = ctx->win[j * wd->nx + i];
+            if (d < 0.0f) {
+                continue;
+            }
+            double sig = pw[2] * wx[i] * wy[j];
+            if (sig < 0.0) {
+                sig = 0.0;
+            }
+            const double wt = 1.0 / (noise2 + sig * inv_gain);
+            const double r = (double)d - (p[4] + p[2] * ex[i] * ey[j]);
+            chi2 += wt * r * r;
+        }
+    }
+    return chi2;
+}
+
+// Weighted least-squares fit of a pixel-integrated Gaussian with free centre, flux,
+// width and background (Levenberg-Marquardt, Madsen-Nielsen-Tingleff 2004 §3.2, with
+// iteratively re-weighted variances noise^2 + signal/gain: the ML estimate for
+// Poisson + Gaussian noise at high counts). Returns 1 on success with p filled.
+static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5],
+                     double noise, double max_shift)
+{
+    const double noise2 = noise * noise;
+    const double inv_gain = 1.0 / (double)ctx->cfg.gain_e_per_adu;
+    const double x_init = p[0];
+    const double y_init = p[1];
+    double lambda = 1e-3;
+    uint32_t n_used = 0u;
+    for (uint32_t i = 0u; i < wd->nx * wd->ny; ++i) {
+        if (ctx->win[i] >= 0.0f) {
+            ++n_used;
+        }
+    }
+    if (n_used < 8u) {
+        return 0;
+    }
+    for (int it = 0; it < FIT_MAX_ITER; ++it) {
+        double *ex = ctx->ax_e[0], *ey = ctx->ax_e[1];
+        double *dxc = ctx->ax_dc[0], *dyc = ctx->ax_dc[1];
+        double *dxs = ctx->ax_ds[0], *dys = ctx->ax_ds[1];
+        axis_terms(p[0], p[3], wd->xa, wd->nx, ex, dxc, dxs);
+        axis_terms(p[1], p[3], wd->ya, wd->ny, ey, dyc, dys);
+        double a[25];
+        double g[5];
+        memset(a, 0, sizeof a);
+        memset(g, 0, sizeof g);
+        double chi2 = 0.0;
+        for (uint32_t j = 0u; j < wd->ny; ++j) {
+            for (uint32_t i = 0u; i < wd->nx; ++i) {
+                const float d = ctx->win[j * wd->nx + i];
+                if (d < 0.0f) {
+                    continue;
+                }
+                const double e = ex[i] * ey[j];
+                double sig = p[2] * e;
+                if (sig < 0.0) {
+                    sig = 0.0;
+                }
+                const double wt = 1.0 / (noise2 + sig * inv_gain);
+                const double r = (double)d - (p[4] + p[2] * e);
+                const double jr[5] = {p[2] * dxc[i] * ey[j], p[2] * ex[i] * dyc[j], e,
+                                      p[2] * (dxs[i] * ey[j] + ex[i] * dys[j]), 1.0};
+                for (int m = 0; m < 5; ++m) {
+                    g[m] += wt * jr[m] * r;
+                    for (int q = 0; q <= m; ++q) {
+                        a[m * 5 + q] += wt * jr[m] * jr[q];
+                    }
+                }
+                chi2 += wt * r * r;
+            }
+        }
+        for (int m = 0; m < 5; ++m) {
+            for (int q = 0; q < m; ++q) {
+                a[q * 5 + m] = a[m * 5 + q];
+            }
+        }
+        int accepted = 0;
+        double step[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+        for (int tr = 0; tr < FIT_MAX_TRIES && !accepted; ++tr) {
+            double l[25];
+            memcpy(l, a, sizeof l);
+            for (int m = 0; m < 5; ++m) {
+                l[m * 5 + m] *= 1.0 + lambda;
+            }
+            if (starcal_mat_cholesky(5u, l) != STARCAL_OK) {
+                lambda *= 10.0;
+                continue;
+            }
+            starcal_mat_chol_solve(5u, l, g, step);
+            double pn[5];
+            for (int m = 0; m < 5; ++m) {
+                pn[m] = p[m] + step[m];
+            }
+            if (!(pn[3] >= FIT_SIGMA_MIN_PX && pn[3] <= FIT_SIGMA_MAX_PX && pn[2] > 0.0) ||
+                !isfinite(pn[0]) || !isfinite(pn[1]) || !isfinite(pn[4])) {
+                lambda *= 10.0;
+                continue;
+            }
+            const double chi2n = fit_chi2(ctx, wd, pn, p, noise2, inv_gain);
+            if (chi2n <= chi2) {
+                memcpy(p, pn, sizeof pn);
+                lambda = lambda > 1e-9 ? lambda * 0.1 : lambda;
+                accepted = 1;
+            } else {
+                lambda *= 10.0;
+            }
+        }
+        if (!accepted) {
+            break; // no step lowers chi^2: at the minimum (or stuck; checked below)
+        }
+        if (fabs(step[0]) < FIT_STEP_TOL_PX && fabs(step[1]) < FIT_STEP_TOL_PX) {
+            break;
+        }
+    }
+    if (!isfinite(p[0]) || !isfinite(p[1]) || fabs(p[0] - x_init) > max_shift ||
+        fabs(p[1] - y_init) > max_shift || !(p[2] > 0.0) || p[3] < FIT_SIGMA_MIN_PX ||
+        p[3] > FIT_SIGMA_MAX_PX) {
+        return 0;
+    }
+    return 1;
+}
+
+// Adaptive Gaussian-windowed centre of gravity (SExtractor's winpos iteration with the
+// window size adapted as in Bernstein & Jarvis 2002): with weights
+// W = exp(-r^2/(2 s^2)) on the background-subtracted pixels I,
+//   c <- c + 2 sum(W I (x - c)) / sum(W I),   s^2 <- sum(W I r^2) / sum(W I)
+// (for a Gaussian of width sigma and s = sigma the factor 2 makes the step exact, and
+// the weighted second moment r^2 is 2 s^2 sigma^2 / (s^2 + sigma^2) = sigma^2).
+// Separable weights: one exp per row and column per iteration. Returns 1 on success.
+static int windowed_centroid(starcal_centroid_ctx_t *ctx, const window_t *wd, double bg,
+                             double *xc, double *yc, double *s_out, double max_shift)
+{
+    double x = *xc, y = *yc;
+    double s = *s_out;
+    double *wx = ctx->ax_e[0];
+    double *wy = ctx->ax_e[1];
+    int ok = 0;
+    for (int it = 0; it < WIN_MAX_ITER; ++it) {
+        const double inv2s2 = 1.0 / (2.0 * s * s);
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const double d = (double)(wd->xa + (int32_t)i) - x;
+            wx[i] = exp(-d * d * inv2s2);
+        }
+        for (uint32_t j = 0u; j < wd->ny; ++j) {
+            const double d = (double)(wd->ya + (int32_t)j) - y;
+            wy[j] = exp(-d * d * inv2s2);
+        }
+        double sw = 0.0, sx = 0.0, sy = 0.0, sr = 0.0;
+        for (uint32_t j = 0u; j < wd->ny; ++j) {
+            const double dy = (double)(wd->ya + (int32_t)j) - y;
+            for (uint32_t i = 0u; i < wd->nx; ++i) {
+                const float dv = ctx->win[j * wd->nx + i];
+                if (dv < 0.0f) {
+                    continue;
+                }
+                const double dx = (double)(wd->xa + (int32_t)i) - x;
+                const double wi = wx[i] * wy[j] * ((double)dv - bg);
+                sw += wi;
+                sx += wi * dx;
+                sy += wi * dy;
+                sr += wi * (dx * dx + dy * dy);
+            }
+        }
+        if (!(sw > 0.0)) {
+            return 0;
+        }
+        const double ddx = 2.0 * sx / sw;
+        const double ddy = 2.0 * sy / sw;
+        x += ddx;
+        y += ddy;
+        // Per-axis weighted second moment sr/(2 sw) = s^2 sigma^2/(s^2 + sigma^2); the
+        // update s^2 <- 2 m is the fixed point s = sigma.
+        double s2 = sr / sw;
+        if (s2 < 0.09) {
+            s2 = 0.09;
+        } else if (s2 > 36.0) {
+            s2 = 36.0;
+        }
+        s = sqrt(s2);
+        if (ddx * ddx + ddy * ddy < WIN_STEP_TOL_PX2) {
+            ok = 1;
+            break;
+        }
+    }
+    if (!ok || !isfinite(x) || !isfinite(y) || fabs(x - *xc) > max_shift ||
+        fabs(y - *yc) > max_shift) {
+        return 0;
+    }
+    *xc = x;
+    *yc = y;
+    *s_out = s;
+    return 1;
+}
+
+// Count significant local maxima in the window: strict 8-neighbour maxima at least
+// BLEND_MIN_SEP_PX from the primary peak that rise above the lowest pixel on the
+// straight line to the primary by max(3 noise, blend_contrast * peak).
+static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd,
+                           const starcal_centroid_spot_t *sp, int32_t px, int32_t py, float bg)
+{
+    const float noise = sp->noise_adu;
+    float need = ctx->cfg.blend_contrast * sp->spot.peak;
+    if (need < 3.0f * noise) {
+        need = 3.0f * noise;
+    }
+    const float thr = bg + ctx->cfg.k_sigma * noise;
+    uint32_t n = 1u;
+    const int32_t nx = (int32_t)wd->nx, ny = (int32_t)wd->ny;
+    for (int32_t j = 0; j < ny; ++j) {
+        for (int32_t i = 0; i < nx; ++i) {
+            float v = ctx->win[j * nx + i];
+            if (v < 0.0f || v <= thr) {
+                continue; // saturated plateaus and sub-threshold pixels are no peaks
+            }
+            const int32_t gx = wd->xa + i, gy = wd->ya + j;
+            const int32_t ddx = gx - px, ddy = gy - py;
+            if ((ddx < 0 ? -ddx : ddx) < BLEND_MIN_SEP_PX &&
+                (ddy < 0 ? -ddy : ddy) < BLEND_MIN_SEP_PX) {
+                continue;
+            }
+            int is_max = 1;
+            for (int32_t b = -1; b <= 1 && is_max; ++b) {
+                for (int32_t a = -1; a <= 1; ++a) {
+                    if ((a == 0 && b == 0) || i + a < 0 || i + a >= nx || j + b < 0 ||
+                        j + b >= ny) {
+                        continue;
+                    }
+                    const float q = ctx->win[(j + b) * nx + (i + a)];
+                    if (q < 0.0f || q >= v) {
+                        is_max = 0;
+                        break;
+                    }
+                }
+            }
+            if (!is_max) {
+                continue;
+            }
+            // Lowest pixel on the segment to the primary peak (nearest-pixel samples).
+            const int32_t steps = (ddx < 0 ? -ddx : ddx) > (ddy < 0 ? -ddy : ddy)
+                                      ? (ddx < 0 ? -ddx : ddx)
+                                      : (ddy < 0 ? -ddy : ddy);
+            float lowest = v;
+            for (int32_t k = 1; k < steps; ++k) {
+                const float fx = (float)gx - (float)ddx * (float)k / (float)steps;
+                const float fy = (float)gy - (float)ddy * (float)k / (float)steps;
+                const int32_t sx = (int32_t)floorf(fx + 0.5f) - wd->xa;
+                const int32_t sy = (int32_t)floorf(fy + 0.5f) - wd->ya;
+                if (sx < 0 || sy < 0 || sx >= nx || sy >= ny) {
+                    continue;
+                }
+                const float q = ctx->win[sy * nx + sx];
+                if (q >= 0.0f && q < lowest) {
+                    lowest = q;
+                }
+            }
+            if (v - lowest >= need && n < 255u) {
+                ++n;
+            }
+        }
+    }
+    return (uint8_t)n;
+}
+
+static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp)
+{
+    const int32_t cx = (int32_t)floor(sp->spot.u_px + 0.5);
+    const int32_t cy = (int32_t)floor(sp->spot.v_px + 0.5);
+    int32_t ext = (int32_t)(sp->x_max - sp->x_min);
+    if ((int32_t)(sp->y_max - sp->y_min) > ext) {
+        ext = (int32_t)(sp->y_max - sp->y_min);
+    }
+    int32_t half = ext / 2 + 2;
+    if (half < (int32_t)ctx->cfg.fit_half_px) {
+        half = (int32_t)ctx->cfg.fit_half_px;
+    }
+    if (half > STARCAL_CENTROID_MAX_FIT_HALF) {
+        half = STARCAL_CENTROID_MAX_FIT_HALF;
+    }
+    window_t wd;
+    load_window(ctx, cx, cy, half, &wd);
+    float bg = sp->bg_adu, noise = sp->noise_adu;
+    bg_at(ctx, (float)sp->spot.u_px, (float)sp->spot.v_px, &bg, &noise);
+    sp->bg_adu = bg;
+    sp->noise_adu = noise;
+    // Primary peak: brightest unsaturated-or-saturated pixel is the region's peak; find it
+    // again in the window (same value) to anchor the blend test.
+    int32_t px = cx, py = cy;
+    float best = -2.0f;
+    for (uint32_t j = 0u; j < wd.ny; ++j) {
+        for (uint32_t i = 0u; i < wd.nx; ++i) {
+            float v = ctx->win[j * wd.nx + i];
+            if (v < 0.0f) {
+                v = 1e9f;
+            }
+            if (v > best) {
+                best = v;
+                px = wd.xa + (int32_t)i;
+                py = wd.ya + (int32_t)j;
+            }
+        }
+    }
+    sp->n_peaks = count_peaks(ctx, &wd, sp, px, py, bg);
+    if (sp->n_peaks >= 2u) {
+        sp->spot.flags |= STARCAL_SPOT_BLENDED;
+    }
+    // Aperture flux over the window (background-subtracted; saturated pixels at full
+    // scale), the flux of the MEAN and WINDOWED methods.
+    double ap = 0.0;
+    for (uint32_t j = 0u; j < wd.ny; ++j) {
+        for (uint32_t i = 0u; i < wd.nx; ++i) {
+            const float v = ctx->win[j * wd.nx + i];
+            ap += (v < 0.0f ? (double)ctx->sat_adu : (double)v) - (double)bg;
+        }
+    }
+    if (ap < 0.0) {
+        ap = 0.0;
+    }
+    // Initial width from the on-pixel moments is biased low by the threshold: start at
+    // 1 px, the middle of the designed range, and let the iterations adapt.
+    double s0 = 1.0;
+    const double max_shift = (double)half;
+    const starcal_centroid_method_t m = ctx->cfg.method;
+    int done = 0;
+    if (m == STARCAL_CENTROID_GAUSS_FIT) {
+        double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s0, (double)bg};
+        if (fit_gauss(ctx, &wd, p, (double)noise, max_shift)) {
+            sp->spot.u_px = p[0];
+            sp->spot.v_px = p[1];
+            sp->spot.flux = (float)p[2];
+            sp->sigma_px = (float)p[3];
+            sp->bg_adu = (float)p[4];
+            sp->method = (uint8_t)STARCAL_CENTROID_GAUSS_FIT;
+            done = 1;
+        } else {
+            sp->spot.flags |= STARCAL_SPOT_FALLBACK;
+        }
+    }
+    if (!done && m != STARCAL_CENTROID_MEAN) {
+        double x = sp->spot.u_px, y = sp->spot.v_px, s = s0;
+        if (windowed_centroid(ctx, &wd, (double)bg, &x, &y, &s, max_shift)) {
+            sp->spot.u_px = x;
+            sp->spot.v_px = y;
+            sp->sigma_px = (float)s;
+            sp->method = (uint8_t)STARCAL_CENTROID_WINDOWED;
+            done = 1;
+        } else {
+            sp->spot.flags |= STARCAL_SPOT_FALLBACK;
+        }
+    }
+    if (sp->method != (uint8_t)STARCAL_CENTROID_GAUSS_FIT) {
+        sp->spot.flux = (float)ap;
+    }
+}
+
+/* ---- entry points ------------------------------------------------------------------ */
+
+static starcal_status_t check_frame(const starcal_frame_view_t *f)
+{
+    const int has8 = f->data8 != NULL;
+    const int has16 = f->data16 != NULL;
+    if (has8 == has16) {
+        return STARCAL_ERR_CENTROID_FRAME;
+    }
+    if (f->width_px < 1u || f->height_px < 1u || f->width_px > STARCAL_CENTROID_MAX_DIM ||
+        f->height_px > STARCAL_CENTROID_MAX_DIM || f->stride_px < f->width_px) {
+        return STARCAL_ERR_CENTROID_FRAME;
+    }
+    if (f->bit_depth < 8u || f->bit_depth > 16u || (has8 && f->bit_depth != 8u) ||
+        (has16 && f->bit_depth == 8u)) {
+        return STARCAL_ERR_CENTROID_FRAME;
+    }
+    return STARCAL_OK;
+}
+
+static float median_of(uint16_t *scratch, const float *vals, uint32_t n)
+{
+    // Medians of tile levels are reported to 1/16 ADU: quantise into the sample buffer.
+    uint32_t m = n < STARCAL_CENTROID_MAX_TILE_SAMPLES ? n : STARCAL_CENTROID_MAX_TILE_SAMPLES;
+    for (uint32_t i = 0u; i < m; ++i) {
+        float q = vals[i] * 16.0f;
+        if (q < 0.0f) {
+            q = 0.0f;
+        } else if (q > 65535.0f) {
+            q = 65535.0f;
+        }
+        scratch[i] = (uint16_t)q;
+    }
+    return (float)select_kth(scratch, m, m / 2u) / 16.0f;
+}
+
+starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
+                                      const starcal_frame_view_t *frame,
+                                      starcal_centroid_result_t *result)
+{
+    if (ctx == NULL || frame == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (ctx->magic != CTX_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    ctx->have_result = 0u;
+    memset(&ctx->result, 0, sizeof ctx->result);
+    const starcal_status_t st = check_frame(frame);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    const uint32_t t = ctx->cfg.tile_px;
+    const uint32_t tiles_x = (frame->width_px + t - 1u) / t;
+    const uint32_t tiles_y = (frame->height_px + t - 1u) / t;
+    if (tiles_x * tiles_y > STARCAL_CENTROID_MAX_TILES) {
+        return STARCAL_ERR_CAPACITY;
+    }
+    ctx->frame = *frame;
+    ctx->tiles_x = tiles_x;
+    ctx->tiles_y = tiles_y;
+    const uint32_t full = (1u << frame->bit_depth) - 1u;
+    ctx->sat_adu = (ctx->cfg.saturation_adu > 0u && ctx->cfg.saturation_adu < full)
+                       ? ctx->cfg.saturation_adu
+                       : full;
+    for (uint32_t ty = 0u; ty < tiles_y; ++ty) {
+        for (uint32_t tx = 0u; tx < tiles_x; ++tx) {
+            tile_stats(ctx, tx, ty);
+        }
+    }
+    const uint32_t n_tiles = tiles_x * tiles_y;
+    ctx->result.bg_median_adu = median_of(ctx->samples, ctx->tile_bg, n_tiles);
+    ctx->result.noise_median_adu = median_of(ctx->samples, ctx->tile_noise, n_tiles);
+    if (ctx->result.bg_median_adu >= (float)ctx->sat_adu - 0.5f) {
+        ctx->result.flags |= STARCAL_CENTROID_FRAME_SATURATED;
+    }
+    extract_regions(ctx);
+    for (uint32_t i = 0u; i < ctx->result.n_spots; ++i) {
+        refine_spot(ctx, &ctx->spots[i]);
+    }
+    // Brightest first (insertion sort on the final flux; n <= STARCAL_MAX_SPOTS).
+    for (uint32_t i = 1u; i < ctx->result.n_spots; ++i) {
+        const starcal_centroid_spot_t key = ctx->spots[i];
+        uint32_t j = i;
+        while (j > 0u && ctx->spots[j - 1u].spot.flux < key.spot.flux) {
+            ctx->spots[j] = ctx->spots[j - 1u];
+            --j;
+        }
+        ctx->spots[j] = key;
+    }
+    ctx->have_result = 1u;
+    if (result != NULL) {
+        *result = ctx->result;
+    }
+    return STARCAL_OK;
+}
+
+const starcal_centroid_spot_t *starcal_centroid_spot(const starcal_centroid_ctx_t *ctx,
+                                                     uint32_t i)
+{
+    if (ctx == NULL || ctx->magic != CTX_MAGIC || !ctx->have_result ||
+        i >= ctx->result.n_spots) {
+        return NULL;
+    }
+    return &ctx->spots[i];
+}
+
+const starcal_centroid_reject_t *starcal_centroid_rejected(const starcal_centroid_ctx_t *ctx,
+                                                           uint32_t i)
+{
+    if (ctx == NULL || ctx->magic != CTX_MAGIC || !ctx->have_result ||
+        i >= ctx->result.n_rejected_stored) {
+        return NULL;
+    }
+    return &ctx->rejects[i];
+}
+
+starcal_status_t starcal_centroid_get_spots(const starcal_centroid_ctx_t *ctx,
+                                            starcal_spot_t *out, uint32_t cap, uint32_t *n_out)
+{
+    if (ctx == NULL || out == NULL || n_out == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (ctx->magic != CTX_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if (!ctx->have_result) {
+        return STARCAL_ERR_STATE;
+    }
+    const uint32_t n = ctx->result.n_spots < cap ? ctx->result.n_spots : cap;
+    for (uint32_t i = 0u; i < n; ++i) {
+        out[i] = ctx->spots[i].spot;
+    }
+    *n_out = n;
+    return ctx->result.n_spots > cap ? STARCAL_ERR_CAPACITY : STARCAL_OK;
+}
