@@ -14,8 +14,9 @@
  *    is finished as soon as a row does not continue it, so label memory is bounded by
  *    the regions crossing one row, not by the frame.
  * 3. Each finished region is tested and either kept (brightest `STARCAL_MAX_SPOTS`) or
- *    recorded as rejected with a reason: too small, too large, hot pixel (sharp in both
- *    axes), cosmic ray (sharp across one axis), trail (elongated).
+ *    recorded as rejected with a reason: too small, too large, faint (3x3 box not
+ *    significant: a noise peak), hot pixel (sharp in both axes), cosmic ray (sharp
+ *    across one axis), trail (elongated).
  * 4. Kept spots are refined by re-reading a small window of the frame: plain thresholded
  *    centre of gravity (baseline), adaptive Gaussian-windowed centre of gravity, or a
  *    weighted least-squares fit of a pixel-integrated Gaussian (default).
@@ -51,7 +52,8 @@ typedef enum starcal_centroid_reason {
     STARCAL_CENTROID_REJ_HOT_PIXEL = 2, /**< sharp in both axes: hot pixel or 1-px hit */
     STARCAL_CENTROID_REJ_COSMIC = 3,    /**< sharp across one axis: cosmic-ray track */
     STARCAL_CENTROID_REJ_TRAIL = 4,     /**< elongation above `max_elongation` */
-    STARCAL_CENTROID_REJ_COUNT = 5      /**< number of reasons */
+    STARCAL_CENTROID_REJ_FAINT = 5,     /**< 3x3 box SNR below `min_box_snr` (noise peak) */
+    STARCAL_CENTROID_REJ_COUNT = 6      /**< number of reasons */
 } starcal_centroid_reason_t;
 
 /** Result flags (starcal_centroid_result_t::flags). */
@@ -105,7 +107,13 @@ typedef struct starcal_centroid_config {
     float blend_contrast;    /**< a second local maximum >= 2 px from the peak marks the
                                   spot BLENDED when it rises above the lowest pixel on the
                                   line to the peak by this fraction of the peak (above
-                                  background) and by 3 noise sigma; 0..1; default 0.1 */
+                                  background) and by 3 sigma of that pixel's noise
+                                  (background + shot noise at the gain); 0..1;
+                                  default 0.05 */
+    float min_box_snr;       /**< the 3x3 sum above background around the peak over
+                                  3 noise sigma must reach this, else the candidate is
+                                  rejected as FAINT (a lone noise pixel); 0..1000
+                                  (0 disables); default 3.5 */
 } starcal_centroid_config_t;
 
 /** One accepted spot with everything centroiding knows about it. */

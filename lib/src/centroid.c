@@ -53,7 +53,8 @@ void starcal_centroid_config_default(starcal_centroid_config_t *cfg)
     cfg->trail_min_pixels = 3u;
     cfg->method = STARCAL_CENTROID_GAUSS_FIT;
     cfg->fit_half_px = 4u;
-    cfg->blend_contrast = 0.1f;
+    cfg->blend_contrast = 0.05f;
+    cfg->min_box_snr = 3.5f;
 }
 
 static int finite_f(float x)
@@ -69,7 +70,8 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
     }
     if (!finite_f(cfg->k_sigma) || !finite_f(cfg->min_noise_adu) ||
         !finite_f(cfg->gain_e_per_adu) || !finite_f(cfg->min_sharp_ratio) ||
-        !finite_f(cfg->max_elongation) || !finite_f(cfg->blend_contrast)) {
+        !finite_f(cfg->max_elongation) || !finite_f(cfg->blend_contrast) ||
+        !finite_f(cfg->min_box_snr)) {
         return STARCAL_ERR_NONFINITE;
     }
     const uint32_t per_side =
@@ -86,7 +88,7 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
         cfg->min_sharp_ratio > 1.0f || !(cfg->max_elongation > 1.0f) ||
         cfg->trail_min_pixels < 1u || cfg->fit_half_px < 2u ||
         cfg->fit_half_px > STARCAL_CENTROID_MAX_FIT_HALF || cfg->blend_contrast < 0.0f ||
-        cfg->blend_contrast > 1.0f) {
+        cfg->blend_contrast > 1.0f || cfg->min_box_snr < 0.0f || cfg->min_box_snr > 1000.0f) {
         return STARCAL_ERR_CONFIG;
     }
     switch (cfg->method) {
@@ -120,47 +122,52 @@ static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
 
 // k-th smallest of a[0..n-1] (partially reorders a). Iterative Hoare quickselect with a
 // median-of-three pivot; each round shrinks [lo, hi], so it ends after at most n rounds.
-static uint16_t select_kth(uint16_t *a, uint32_t n, uint32_t k)
-{
-    uint32_t lo = 0u;
-    uint32_t hi = n - 1u;
-    for (uint32_t guard = 0u; guard < n && lo < hi; ++guard) {
-        const uint32_t mid = lo + (hi - lo) / 2u;
-        uint16_t x = a[lo];
-        uint16_t y = a[mid];
-        uint16_t z = a[hi];
-        uint16_t pivot = (x < y) ? ((y < z) ? y : ((x < z) ? z : x))
-                                 : ((x < z) ? x : ((y < z) ? z : y));
-        uint32_t i = lo;
-        uint32_t j = hi;
-        while (i <= j) {
-            while (a[i] < pivot) {
-                ++i;
-            }
-            while (a[j] > pivot) {
-                --j;
-            }
-            if (i <= j) {
-                const uint16_t t = a[i];
-                a[i] = a[j];
-                a[j] = t;
-                ++i;
-                if (j == 0u) {
-                    break;
-                }
-                --j;
-            }
-        }
-        if (k <= j) {
-            hi = j;
-        } else if (k >= i) {
-            lo = i;
-        } else {
-            break;
-        }
+// Defined for uint16_t (tile samples) and float (tile levels).
+#define DEFINE_SELECT_KTH(NAME, T)                                                       \
+    static T NAME(T *a, uint32_t n, uint32_t k)                                          \
+    {                                                                                    \
+        uint32_t lo = 0u;                                                                \
+        uint32_t hi = n - 1u;                                                            \
+        for (uint32_t guard = 0u; guard < n && lo < hi; ++guard) {                       \
+            const uint32_t mid = lo + (hi - lo) / 2u;                                    \
+            const T x = a[lo];                                                           \
+            const T y = a[mid];                                                          \
+            const T z = a[hi];                                                           \
+            const T pivot = (x < y) ? ((y < z) ? y : ((x < z) ? z : x))                  \
+                                    : ((x < z) ? x : ((y < z) ? z : y));                 \
+            uint32_t i = lo;                                                             \
+            uint32_t j = hi;                                                             \
+            while (i <= j) {                                                             \
+                while (a[i] < pivot) {                                                   \
+                    ++i;                                                                 \
+                }                                                                        \
+                while (a[j] > pivot) {                                                   \
+                    --j;                                                                 \
+                }                                                                        \
+                if (i <= j) {                                                            \
+                    const T tmp = a[i];                                                  \
+                    a[i] = a[j];                                                         \
+                    a[j] = tmp;                                                          \
+                    ++i;                                                                 \
+                    if (j == 0u) {                                                       \
+                        break;                                                           \
+                    }                                                                    \
+                    --j;                                                                 \
+                }                                                                        \
+            }                                                                            \
+            if (k <= j) {                                                                \
+                hi = j;                                                                  \
+            } else if (k >= i) {                                                         \
+                lo = i;                                                                  \
+            } else {                                                                     \
+                break;                                                                   \
+            }                                                                            \
+        }                                                                                \
+        return a[k];                                                                     \
     }
-    return a[k];
-}
+
+DEFINE_SELECT_KTH(select_kth, uint16_t)
+DEFINE_SELECT_KTH(select_kth_f, float)
 
 // Tile statistics: median and MAD of the subsample, then two rounds of 3-sigma clipping
 // (mean and corrected standard deviation of the samples within 3 sigma).
@@ -470,6 +477,28 @@ static int axis_sharp(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y,
     return m < ctx->cfg.min_sharp_ratio * peak_above - noise ? 1 : 0;
 }
 
+// Significance of the 3x3 box around the peak: sum above background over its
+// background-limited noise (sqrt(n) sigma). A lone noise pixel at the threshold gives
+// about k/3; a PSF of sigma >= 0.6 px with its peak at the threshold about 4k/5.
+static float box_snr(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y, float bg,
+                     float noise)
+{
+    const starcal_frame_view_t *f = &ctx->frame;
+    float sum = 0.0f;
+    uint32_t n = 0u;
+    for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+            const int64_t xx = (int64_t)x + dx, yy = (int64_t)y + dy;
+            if (xx < 0 || yy < 0 || xx >= (int64_t)f->width_px || yy >= (int64_t)f->height_px) {
+                continue;
+            }
+            sum += (float)px_at(f, (uint32_t)xx, (uint32_t)yy) - bg;
+            ++n;
+        }
+    }
+    return sum / (noise * sqrtf((float)n));
+}
+
 static void store_reject(starcal_centroid_ctx_t *ctx, const starcal_centroid_reject_t *rj)
 {
     starcal_centroid_result_t *res = &ctx->result;
@@ -561,6 +590,8 @@ static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
     } else if (g->n_pix < ctx->cfg.min_pixels) {
         reason = STARCAL_CENTROID_REJ_TOO_SMALL;
         flags |= STARCAL_SPOT_TOO_SMALL;
+    } else if (box_snr(ctx, g->peak_x, g->peak_y, bg, noise) < ctx->cfg.min_box_snr) {
+        reason = STARCAL_CENTROID_REJ_FAINT;
     } else if (ctx->cfg.min_sharp_ratio > 0.0f) {
         const int sx = axis_sharp(ctx, g->peak_x, g->peak_y, 1, 0, bg, noise, peak_above);
         const int sy = axis_sharp(ctx, g->peak_x, g->peak_y, 0, 1, bg, noise, peak_above);
@@ -998,10 +1029,8 @@ static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd
                            const starcal_centroid_spot_t *sp, int32_t px, int32_t py, float bg)
 {
     const float noise = sp->noise_adu;
-    float need = ctx->cfg.blend_contrast * sp->spot.peak;
-    if (need < 3.0f * noise) {
-        need = 3.0f * noise;
-    }
+    const float need = ctx->cfg.blend_contrast * sp->spot.peak;
+    const float inv_gain = 1.0f / ctx->cfg.gain_e_per_adu;
     const float thr = bg + ctx->cfg.k_sigma * noise;
     uint32_t n = 1u;
     const int32_t nx = (int32_t)wd->nx, ny = (int32_t)wd->ny;
@@ -1052,7 +1081,10 @@ static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd
                     lowest = q;
                 }
             }
-            if (v - lowest >= need && n < 255u) {
+            // 3 sigma of the peak pixel's own noise (background + shot noise at the gain).
+            const float pix_sig = sqrtf(noise * noise + (v - bg) * inv_gain);
+            const float need_here = need > 3.0f * pix_sig ? need : 3.0f * pix_sig;
+            if (v - lowest >= need_here && n < 255u) {
                 ++n;
             }
         }
@@ -1171,20 +1203,12 @@ static starcal_status_t check_frame(const starcal_frame_view_t *f)
     return STARCAL_OK;
 }
 
-static float median_of(uint16_t *scratch, const float *vals, uint32_t n)
+// Median of n tile levels, using the row_noise buffer (size STARCAL_CENTROID_MAX_TILES)
+// as scratch; only called between frames' passes.
+static float median_of(float *scratch, const float *vals, uint32_t n)
 {
-    // Medians of tile levels are reported to 1/16 ADU: quantise into the sample buffer.
-    uint32_t m = n < STARCAL_CENTROID_MAX_TILE_SAMPLES ? n : STARCAL_CENTROID_MAX_TILE_SAMPLES;
-    for (uint32_t i = 0u; i < m; ++i) {
-        float q = vals[i] * 16.0f;
-        if (q < 0.0f) {
-            q = 0.0f;
-        } else if (q > 65535.0f) {
-            q = 65535.0f;
-        }
-        scratch[i] = (uint16_t)q;
-    }
-    return (float)select_kth(scratch, m, m / 2u) / 16.0f;
+    memcpy(scratch, vals, (size_t)n * sizeof *vals);
+    return select_kth_f(scratch, n, n / 2u);
 }
 
 starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
@@ -1222,8 +1246,8 @@ starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
         }
     }
     const uint32_t n_tiles = tiles_x * tiles_y;
-    ctx->result.bg_median_adu = median_of(ctx->samples, ctx->tile_bg, n_tiles);
-    ctx->result.noise_median_adu = median_of(ctx->samples, ctx->tile_noise, n_tiles);
+    ctx->result.bg_median_adu = median_of(ctx->row_noise, ctx->tile_bg, n_tiles);
+    ctx->result.noise_median_adu = median_of(ctx->row_noise, ctx->tile_noise, n_tiles);
     if (ctx->result.bg_median_adu >= (float)ctx->sat_adu - 0.5f) {
         ctx->result.flags |= STARCAL_CENTROID_FRAME_SATURATED;
     }
