@@ -1,0 +1,274 @@
+/**
+ * @file starcal_identify.h
+ * @brief Star identification: lost-in-space from spots alone, and tracking from a
+ * predicted attitude, both ending in the same verification, robust to the uncalibrated
+ * optics that a recalibration is about to correct. Design and false-match reasoning:
+ * docs/identify.md.
+ *
+ * Frames (CONVENTIONS §2): spots are pixel positions (§3); catalogue directions are u_I
+ * in ICRS; the result attitude is q_SI (R(q_SI) = C_SI) and its covariance is that of
+ * the error rotation dtheta in S, C_SI,est = exp([dtheta x]) C_SI,true [rad^2].
+ *
+ * Outline (lost in space):
+ *  1. Spots -> unit vectors in S through the nominal camera; the brightest
+ *     `max_lis_spots` are used to form triangles in Mortari's pyramid order.
+ *  2. For a triangle (i, j, k): the catalogue pairs whose separation matches the spot
+ *     angle theta_ij within eps(theta) = eps_abs + eps_rel theta (pair-range search),
+ *     joined with the pairs matching theta_ik on the shared star, and the third side and
+ *     the handedness (sign of the triple product) checked: candidate star triangles.
+ *  3. Each candidate is verified: attitude from the three pairs, catalogue stars of the
+ *     field (cone search) projected through the nominal camera and matched within a
+ *     loose gate derived from the optics tolerances; then a MAP fit of the attitude and
+ *     all seven camera intrinsics (Gaussian priors = the configured tolerances) shrinks
+ *     the residuals to the centroid noise, and the stars are matched again within a tight
+ *     chi-square gate, twice. Every match is then checked on its own (leave-one-out
+ *     residual, no second spot or star within the ambiguity radius); a match that fails
+ *     is removed, not kept.
+ *  4. Accepted only if at least `min_matches` verified matches and at least
+ *     `min_match_fraction` of the spots are explained; else the next candidate. No
+ *     acceptable candidate within the caps -> "no solution" (never a best guess).
+ *  5. The reported attitude is the q-method solution of the verified pairs with the
+ *     nominal (uncalibrated) camera, weighted by the centroid sigma.
+ *
+ * Tracking starts at step 3 from the predicted attitude, with the loose gate widened by
+ * the prediction's uncertainty (3-sigma of its covariance) and an ambiguity check
+ * (a star is matched only when exactly one spot lies within the gate and that spot is
+ * not within the gate of another star). If it fails, lost-in-space runs.
+ *
+ * Bounds: every loop is bounded by compile-time capacities and the configured caps
+ * (triangles, candidates per triangle, candidates in all); the worst case is their
+ * product with the per-candidate verification cost, not a timer.
+ *
+ * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
+ * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
+ * about 250 KiB, dominated by the two pair buffers and the per-star join heads.
+ */
+#ifndef STARCAL_IDENTIFY_H
+#define STARCAL_IDENTIFY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "starcal_attitude.h"
+#include "starcal_camera.h"
+#include "starcal_config.h"
+#include "starcal_status.h"
+#include "starcal_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Catalogue index meaning "this spot is not identified". */
+#define STARCAL_IDENTIFY_NONE 0xFFFFu
+
+/** A catalogue star pair (indexes), as written by a pair-range search. */
+typedef struct starcal_identify_pair {
+    uint16_t a; /**< catalogue index of one star */
+    uint16_t b; /**< catalogue index of the other */
+} starcal_identify_pair_t;
+
+/**
+ * The catalogue as identification sees it: three read-only queries on an opaque object
+ * (normally a starcal_catalog_t, through starcal_identify_sky_from_catalog when the
+ * catalogue module is linked; tests may supply their own). Every function must be
+ * re-entrant, must not allocate, and must return STARCAL_OK or a negative status.
+ */
+typedef struct starcal_identify_sky {
+    const void *user;     /**< passed unchanged to each query */
+    uint32_t n_stars;     /**< catalogue size, 3..STARCAL_MAX_IDENTIFY_STARS */
+    double max_pair_rad;  /**< largest separation the pair query covers [rad], > 0 */
+    /** Unit vector u_I of star idx (idx < n_stars). */
+    starcal_status_t (*star)(const void *user, uint16_t idx, double u_i[3]);
+    /** Every pair with separation in [lo_rad, hi_rad], written to out (at most cap);
+     * *n = number written. STARCAL_ERR_CAPACITY if more exist (out then holds cap). */
+    starcal_status_t (*pairs)(const void *user, double lo_rad, double hi_rad,
+                              starcal_identify_pair_t *out, size_t cap, size_t *n);
+    /** Every star within radius_rad of the unit vector dir_i, written to out (at most
+     * cap); *n = number written. STARCAL_ERR_CAPACITY if more exist. */
+    starcal_status_t (*cone)(const void *user, const double dir_i[3], double radius_rad,
+                             uint16_t *out, size_t cap, size_t *n);
+} starcal_identify_sky_t;
+
+/**
+ * Configuration. Every tolerance is a physical bound on what is uncertain about the
+ * sensor; the angular and pixel gates are derived from these and the sensor geometry in
+ * starcal_identify_init (formulas in docs/identify.md), never set directly.
+ * starcal_identify_config_default() fills the defaults named below.
+ */
+typedef struct starcal_identify_config {
+    starcal_camera_t camera;   /**< nominal (uncalibrated) camera, as in sensor.json */
+    double centroid_sigma_px;  /**< 1-sigma centroid noise per axis [px], (0, 5];
+                                    default 0.3 (sensor.json centroid_sigma_px when given) */
+    double focal_tol_rel;      /**< bound on |f_true/f - 1|, [0, 0.05]; default 0.01 */
+    double pp_tol_px;          /**< bound on the principal point error per axis [px],
+                                    [0, 200]; default 20 */
+    double distortion_tol_px;  /**< bound on the distortion displacement at the detector
+                                    corners [px], [0, 50]; default 5 */
+    double model_floor_px;     /**< residual left after the local camera fit that the model
+                                    cannot absorb [px], [0, 5]; default 0.1 */
+    double gate_sigma;         /**< tight gate radius in units of the per-axis residual
+                                    sigma, [2, 10]; default 4 (a true star falls outside
+                                    with probability exp(-8) = 3e-4) */
+    double ambiguity_factor;   /**< a match is ambiguous when a second spot or star lies
+                                    within this many tight gates, [1, 10]; default 2 */
+    uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
+    double min_match_fraction; /**< fraction of the spots that must be explained, [0, 1];
+                                    default 0.3 */
+    uint32_t max_lis_spots;    /**< brightest spots used to form triangles,
+                                    [3, STARCAL_MAX_IDENTIFY_LIS_SPOTS]; default 12 */
+    uint32_t max_triangles;    /**< spot triangles tried per lost-in-space call, >= 1;
+                                    default 220 (every triangle of 12 spots) */
+    uint32_t max_candidates_per_triangle; /**< star triangles verified per spot triangle
+                                    (more: the triangle is skipped as too ambiguous),
+                                    [1, STARCAL_MAX_IDENTIFY_CANDIDATES]; default 64 */
+    uint32_t max_candidates;   /**< star triangles verified per call in all, >= 1;
+                                    default 2000 */
+} starcal_identify_config_t;
+
+/** How a result was obtained. */
+typedef enum starcal_identify_mode {
+    STARCAL_IDENTIFY_MODE_NONE = 0,     /**< no solution */
+    STARCAL_IDENTIFY_MODE_LIS = 1,      /**< lost-in-space */
+    STARCAL_IDENTIFY_MODE_TRACKING = 2  /**< tracking from the predicted attitude */
+} starcal_identify_mode_t;
+
+/** Result of one frame. */
+typedef struct starcal_identify_result {
+    uint16_t star_of_spot[STARCAL_MAX_IDENTIFY_SPOTS]; /**< catalogue index of each input
+                                    spot (input order), STARCAL_IDENTIFY_NONE if not
+                                    identified; entries beyond n_spots are NONE */
+    uint32_t n_spots;          /**< spots given */
+    uint32_t n_matched;        /**< verified matches (0 when not solved) */
+    int32_t solved;            /**< 1: identified; 0: no solution (a normal outcome) */
+    starcal_identify_mode_t mode; /**< how it was solved (NONE when not solved) */
+    double q_si[4];            /**< q_SI from the verified pairs and the nominal camera
+                                    (unit, w >= 0); identity when not solved */
+    double cov_rad2[3][3];     /**< covariance of the attitude error in S [rad^2] from the
+                                    centroid sigma (camera-model error not included) */
+    double residual_rms_px;    /**< RMS residual of the matches after the local camera
+                                    fit [px] */
+    double nominal_rms_px;     /**< RMS residual with the nominal camera and q_si [px] */
+    uint32_t n_triangles;      /**< spot triangles tried */
+    uint32_t n_candidates;     /**< candidate attitudes verified */
+} starcal_identify_result_t;
+
+/** Per-spot working data (internal; in the context so that nothing is on the stack). */
+typedef struct starcal_identify_spot_ws {
+    double s_s[3];  /**< nominal-camera unit vector in S */
+    double u_px;    /**< column [px] */
+    double v_px;    /**< row [px] */
+    float flux;     /**< flux for brightness order */
+    uint16_t valid; /**< 1 if it unprojected */
+    uint16_t index; /**< position in the caller's list */
+} starcal_identify_spot_ws_t;
+
+/** A catalogue star of the field (internal). */
+typedef struct starcal_identify_field_ws {
+    double r_i[3];    /**< u_I */
+    double uv_px[2];  /**< predicted position with the current model */
+    uint16_t star;    /**< catalogue index */
+    uint16_t spot;    /**< matched spot (work index) or STARCAL_IDENTIFY_NONE */
+    int32_t visible;  /**< predicted inside the detector */
+} starcal_identify_field_ws_t;
+
+/**
+ * Identification context: configuration, derived tolerances, catalogue view and all
+ * scratch. Caller-owned (static storage recommended: it is large); one per sensor head.
+ */
+typedef struct starcal_identify {
+    uint32_t magic;                        /**< set by init */
+    starcal_identify_config_t cfg;         /**< validated configuration */
+    starcal_identify_sky_t sky;            /**< catalogue queries */
+    /* derived in init (docs/identify.md) */
+    double ifov_rad;       /**< mean angular size of a pixel [rad] */
+    double r_max_px;       /**< principal point to the farthest corner [px] */
+    double field_radius_rad; /**< cone radius covering the detector with margins [rad] */
+    double eps_abs_rad;    /**< pair-angle tolerance, absolute part [rad] */
+    double eps_rel;        /**< pair-angle tolerance, part proportional to the angle */
+    double gate_loose_px;  /**< prediction error bound after a triangle attitude [px] */
+    double gate_mid_px;    /**< after fitting attitude and focal length [px] */
+    double sigma_eff_px;   /**< per-axis residual sigma after the full fit [px] */
+    double gate_tight_px;  /**< gate_sigma * sigma_eff_px [px] */
+    double prior_sigma[7]; /**< prior 1-sigma of (cx, cy, f, q1, q2, p1, p2) */
+    /* scratch */
+    starcal_identify_spot_ws_t spots[STARCAL_MAX_IDENTIFY_SPOTS];
+    uint16_t order[STARCAL_MAX_IDENTIFY_SPOTS];  /**< work spots, brightest first */
+    uint32_t n_work;
+    starcal_identify_field_ws_t field[STARCAL_MAX_IDENTIFY_FIELD];
+    uint32_t n_field;
+    uint16_t field_idx[STARCAL_MAX_IDENTIFY_FIELD];
+    starcal_identify_pair_t pairs_ij[STARCAL_MAX_IDENTIFY_PAIRS];
+    starcal_identify_pair_t pairs_ik[STARCAL_MAX_IDENTIFY_PAIRS];
+    uint16_t head[STARCAL_MAX_IDENTIFY_STARS];   /**< join: first partner entry per star */
+    uint16_t next[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: next entry */
+    uint16_t partner[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: partner star */
+    uint16_t cand[STARCAL_MAX_IDENTIFY_CANDIDATES][3]; /**< candidate star triangles */
+    uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
+    starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
+    starcal_camera_t fit_cam;              /**< camera of the local fit */
+    double fit_q_si[4];                    /**< attitude of the local fit */
+} starcal_identify_t;
+
+/**
+ * @brief Fill a configuration with the documented defaults for a camera.
+ * @param cfg output, non-NULL.
+ * @param camera nominal camera, non-NULL (copied).
+ * @return STARCAL_OK, STARCAL_ERR_NULL.
+ */
+STARCAL_WUR starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
+                                                            const starcal_camera_t *camera);
+
+/**
+ * @brief Validate the configuration and the catalogue view once and derive the gates.
+ * @param ctx context, non-NULL; on failure it is left not initialised (magic cleared).
+ * @param cfg configuration, non-NULL (copied).
+ * @param sky catalogue queries, non-NULL (copied; sky->user must outlive ctx).
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_CONFIG (a field outside its range,
+ *         camera invalid, field of view outside 3..40 degrees, or the catalogue's pair
+ *         index shorter than the largest spot separation that lost-in-space needs);
+ *         STARCAL_ERR_CAPACITY (sky->n_stars above STARCAL_MAX_IDENTIFY_STARS).
+ */
+STARCAL_WUR starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
+                                                  const starcal_identify_config_t *cfg,
+                                                  const starcal_identify_sky_t *sky);
+
+/**
+ * @brief Lost-in-space identification of one frame.
+ * @param ctx initialised context.
+ * @param spots n spots, non-NULL when n > 0 (any order; flux orders the brightest).
+ * @param n number of spots, 0..STARCAL_MAX_IDENTIFY_SPOTS.
+ * @param res output, non-NULL; always fully written on STARCAL_OK (solved or not).
+ * @return STARCAL_OK (see res->solved); STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT;
+ *         STARCAL_ERR_CAPACITY (n too large); STARCAL_ERR_NONFINITE (a spot position);
+ *         or a status returned by a catalogue query.
+ *         Fewer than 3 usable spots is not an error: res->solved = 0.
+ */
+STARCAL_WUR starcal_status_t starcal_identify_lost_in_space(starcal_identify_t *ctx,
+                                                           const starcal_spot_t *spots,
+                                                           size_t n,
+                                                           starcal_identify_result_t *res);
+
+/**
+ * @brief Tracking: identify from a predicted attitude, falling back to lost-in-space.
+ * @param ctx initialised context.
+ * @param spots, n as for starcal_identify_lost_in_space.
+ * @param q_si_pred predicted q_SI (unit within 1e-6), non-NULL.
+ * @param cov_pred_rad2 covariance of the prediction error in S [rad^2] (gyro propagation
+ *        plus what mounting and camera uncertainty add), symmetric, diagonal >= 0,
+ *        non-NULL.
+ * @param res output, non-NULL; res->mode tells whether tracking or lost-in-space solved.
+ * @return as starcal_identify_lost_in_space, plus STARCAL_ERR_RANGE (q not unit,
+ *         covariance diagonal negative) and STARCAL_ERR_NONFINITE (q or covariance).
+ */
+STARCAL_WUR starcal_status_t starcal_identify_track(starcal_identify_t *ctx,
+                                                   const starcal_spot_t *spots, size_t n,
+                                                   const double q_si_pred[4],
+                                                   const double cov_pred_rad2[3][3],
+                                                   starcal_identify_result_t *res);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* STARCAL_IDENTIFY_H */

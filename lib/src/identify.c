@@ -1,0 +1,1103 @@
+// Star identification: lost-in-space (triangles from the pair index, Mortari's pyramid
+// order) and tracking, both through one verification with a local camera fit. See
+// starcal_identify.h for the outline and docs/identify.md for the reasoning.
+#include "starcal_identify.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "starcal_attitude.h"
+#include "starcal_math.h"
+
+#define IDENTIFY_MAGIC 0x49444E54u // "IDNT"
+#define NONE16 ((uint16_t)STARCAL_IDENTIFY_NONE)
+#define NPAR 10 // local fit: rotation (3) + intrinsics (cx, cy, f, q1, q2, p1, p2)
+#define SQRT2 1.41421356237309504880
+
+// Parameter masks of the local fit (bit i = parameter i of x).
+#define FIT_ATT 0x007u
+#define FIT_PP 0x018u
+#define FIT_F 0x020u
+#define FIT_DIST 0x3C0u
+#define FIT_ALL 0x3FFu
+
+// Gauss-Newton iterations per local fit, and the step (in prior sigmas / radians) below
+// which it stops early.
+#define FIT_MAX_IT 6
+#define FIT_STEP_TOL 1e-9
+// Rounds of "remove the worst failing match and re-verify" before a candidate is
+// rejected outright.
+#define VERIFY_MAX_ROUNDS 3
+// Largest loose gate used in matching, as a fraction of the smaller detector side: a gate
+// wider than this cannot tell spots apart and the candidate is matched star by star only
+// where unambiguous.
+#define GATE_MAX_FRACTION 0.25
+
+#define CM3(m) ((const double(*)[3])(m))
+
+static double clampd(double x, double lo, double hi)
+{
+    return (x < lo) ? lo : ((x > hi) ? hi : x);
+}
+
+starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
+                                                 const starcal_camera_t *camera)
+{
+    if (cfg == NULL || camera == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    cfg->camera = *camera;
+    cfg->centroid_sigma_px = 0.3;
+    cfg->focal_tol_rel = 0.01;
+    cfg->pp_tol_px = 20.0;
+    cfg->distortion_tol_px = 5.0;
+    cfg->model_floor_px = 0.1;
+    cfg->gate_sigma = 4.0;
+    cfg->ambiguity_factor = 2.0;
+    cfg->min_matches = 6;
+    cfg->min_match_fraction = 0.3;
+    cfg->max_lis_spots = 12;
+    cfg->max_triangles = 220;
+    cfg->max_candidates_per_triangle = 64;
+    cfg->max_candidates = 2000;
+    return STARCAL_OK;
+}
+
+static int in_range(double x, double lo, double hi)
+{
+    return isfinite(x) && x >= lo && x <= hi;
+}
+
+starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
+                                       const starcal_identify_config_t *cfg,
+                                       const starcal_identify_sky_t *sky)
+{
+    if (ctx == NULL || cfg == NULL || sky == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    ctx->magic = 0;
+    if (sky->star == NULL || sky->pairs == NULL || sky->cone == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (sky->n_stars > STARCAL_MAX_IDENTIFY_STARS) {
+        return STARCAL_ERR_CAPACITY;
+    }
+    const starcal_camera_t *cam = &cfg->camera;
+    starcal_camera_t check;
+    if (starcal_camera_init(&check, cam->width_px, cam->height_px, cam->pu_mm, cam->pv_mm,
+                            &cam->p) != STARCAL_OK) {
+        return STARCAL_ERR_CONFIG;
+    }
+    if (sky->n_stars < 3 || !(sky->max_pair_rad > 0.0) || !isfinite(sky->max_pair_rad) ||
+        !in_range(cfg->centroid_sigma_px, 1e-6, 5.0) || !in_range(cfg->focal_tol_rel, 0.0, 0.05) ||
+        !in_range(cfg->pp_tol_px, 0.0, 200.0) || !in_range(cfg->distortion_tol_px, 0.0, 50.0) ||
+        !in_range(cfg->model_floor_px, 0.0, 5.0) || !in_range(cfg->gate_sigma, 2.0, 10.0) ||
+        !in_range(cfg->ambiguity_factor, 1.0, 10.0) || cfg->min_matches < 4 ||
+        cfg->min_matches > 64 || !in_range(cfg->min_match_fraction, 0.0, 1.0) ||
+        cfg->max_lis_spots < 3 || cfg->max_lis_spots > STARCAL_MAX_IDENTIFY_LIS_SPOTS ||
+        cfg->max_triangles < 1 || cfg->max_candidates_per_triangle < 1 ||
+        cfg->max_candidates_per_triangle > STARCAL_MAX_IDENTIFY_CANDIDATES ||
+        cfg->max_candidates < 1) {
+        return STARCAL_ERR_CONFIG;
+    }
+    // Derived geometry (docs/identify.md, "Tolerances").
+    const double pitch_mm = 0.5 * (cam->pu_mm + cam->pv_mm);
+    const double f_px = cam->p.f_mm / pitch_mm;
+    const double w = (double)cam->width_px - 1.0;
+    const double h = (double)cam->height_px - 1.0;
+    double r_max = 0.0;
+    for (int c = 0; c < 4; ++c) {
+        const double du = ((c & 1) ? w : 0.0) - cam->p.cx;
+        const double dv = ((c & 2) ? h : 0.0) - cam->p.cy;
+        const double r = sqrt(du * du + dv * dv);
+        r_max = (r > r_max) ? r : r_max;
+    }
+    const double fov_rad = 2.0 * atan(0.5 * (w > h ? w : h) / f_px);
+    if (fov_rad < 3.0 * STARCAL_PI / 180.0 || fov_rad > 40.0 * STARCAL_PI / 180.0) {
+        return STARCAL_ERR_CONFIG;
+    }
+    const double sig = cfg->centroid_sigma_px;
+    const double d = cfg->distortion_tol_px;
+    ctx->ifov_rad = 1.0 / f_px;
+    ctx->r_max_px = r_max;
+    // Cone: farthest corner, stretched by the focal and principal point tolerances, plus
+    // the distortion and a loose gate's worth of margin.
+    ctx->field_radius_rad = atan(r_max / f_px) * (1.0 + cfg->focal_tol_rel) +
+                            (cfg->pp_tol_px + d + 8.0) / f_px;
+    // Pair angle: a distortion difference of up to 2 d between two stars plus 3-sigma
+    // noise of the difference of two centroids, absolutely; the focal length error and the
+    // principal point error (d theta / theta = dc r / f^2 for the gnomonic projection)
+    // scale with the angle.
+    ctx->eps_abs_rad = (2.0 * d + 3.0 * SQRT2 * sig) / f_px;
+    ctx->eps_rel = cfg->focal_tol_rel + cfg->pp_tol_px * r_max / (f_px * f_px);
+    // Prediction error with an attitude from three stars (base part; the part growing
+    // with the distance from the triangle is added per star), and after a fit of
+    // attitude, focal length and principal point (distortion not yet fitted).
+    ctx->gate_loose_px = 2.0 * d + 3.0 * SQRT2 * sig +
+                         2.0 * cfg->pp_tol_px * (r_max / f_px) * (r_max / f_px);
+    ctx->gate_mid_px = 2.0 * d + 3.0 * SQRT2 * sig + 1.0;
+    ctx->sigma_eff_px = sqrt(sig * sig + cfg->model_floor_px * cfg->model_floor_px);
+    ctx->gate_tight_px = cfg->gate_sigma * ctx->sigma_eff_px;
+    // Priors of the local camera fit: one sigma = the configured bound (loose on purpose:
+    // they only keep a fit on few stars well-posed). Distortion terms are scaled so that
+    // each alone moves the farthest corner by distortion_tol_px.
+    const double r_mm = r_max * pitch_mm;
+    const double d_mm = (d > 0.0 ? d : 1e-6) * pitch_mm;
+    ctx->prior_sigma[0] = (cfg->pp_tol_px > 0.0) ? cfg->pp_tol_px : 1e-6;
+    ctx->prior_sigma[1] = ctx->prior_sigma[0];
+    ctx->prior_sigma[2] = cam->p.f_mm * ((cfg->focal_tol_rel > 0.0) ? cfg->focal_tol_rel : 1e-9);
+    ctx->prior_sigma[3] = d_mm / (r_mm * r_mm * r_mm);
+    ctx->prior_sigma[4] = d_mm / (r_mm * r_mm * r_mm * r_mm * r_mm);
+    ctx->prior_sigma[5] = d_mm / (2.0 * r_mm * r_mm);
+    ctx->prior_sigma[6] = ctx->prior_sigma[5];
+    // The pair index must cover the longest triangle side we can form: the diagonal,
+    // stretched by the tolerance. Shorter indexes are allowed; longer sides are skipped.
+    if (sky->max_pair_rad < 4.0 * ctx->eps_abs_rad) {
+        return STARCAL_ERR_CONFIG;
+    }
+    ctx->cfg = *cfg;
+    ctx->sky = *sky;
+    for (uint32_t i = 0; i < STARCAL_MAX_IDENTIFY_STARS; ++i) {
+        ctx->head[i] = NONE16;
+    }
+    ctx->n_work = 0;
+    ctx->n_field = 0;
+    ctx->magic = IDENTIFY_MAGIC;
+    return STARCAL_OK;
+}
+
+// ---- spots ------------------------------------------------------------------------------
+
+static starcal_status_t prepare_spots(starcal_identify_t *ctx, const starcal_spot_t *spots,
+                                      size_t n)
+{
+    ctx->n_work = 0;
+    for (size_t i = 0; i < n; ++i) {
+        if (!isfinite(spots[i].u_px) || !isfinite(spots[i].v_px)) {
+            return STARCAL_ERR_NONFINITE;
+        }
+    }
+    for (size_t i = 0; i < n; ++i) {
+        starcal_identify_spot_ws_t *w = &ctx->spots[i];
+        w->u_px = spots[i].u_px;
+        w->v_px = spots[i].v_px;
+        w->flux = isfinite(spots[i].flux) ? spots[i].flux : 0.0f;
+        w->index = (uint16_t)i;
+        w->valid = (starcal_camera_unproject(&ctx->cfg.camera, w->u_px, w->v_px, w->s_s) ==
+                    STARCAL_OK)
+                       ? 1u
+                       : 0u;
+        ctx->spot_match[i] = NONE16;
+    }
+    // Valid spots brightest first (insertion sort, n <= STARCAL_MAX_IDENTIFY_SPOTS; ties
+    // keep the input order).
+    uint32_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+        if (!ctx->spots[i].valid) {
+            continue;
+        }
+        uint32_t j = m;
+        while (j > 0 && ctx->spots[ctx->order[j - 1]].flux < ctx->spots[i].flux) {
+            ctx->order[j] = ctx->order[j - 1];
+            --j;
+        }
+        ctx->order[j] = (uint16_t)i;
+        ++m;
+    }
+    ctx->n_work = m;
+    return STARCAL_OK;
+}
+
+// ---- the local model: attitude + camera -----------------------------------------------
+
+static void model_params(const starcal_identify_t *ctx, double p[7])
+{
+    starcal_camera_params_to_array(&ctx->fit_cam.p, p);
+}
+
+// Predict every field star with the current local model; visible = inside the detector
+// grown by margin_px.
+static void predict_field(starcal_identify_t *ctx, double margin_px)
+{
+    const double w = (double)ctx->cfg.camera.width_px - 0.5 + margin_px;
+    const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        starcal_identify_field_ws_t *f = &ctx->field[k];
+        double s[3];
+        starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
+        f->visible = 0;
+        if (starcal_camera_project(&ctx->fit_cam, s, f->uv_px, NULL, NULL) == STARCAL_OK) {
+            f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
+                          f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
+                             ? 1
+                             : 0;
+        }
+    }
+}
+
+static double dist2_px(const starcal_identify_spot_ws_t *s, const double uv[2])
+{
+    const double du = s->u_px - uv[0];
+    const double dv = s->v_px - uv[1];
+    return du * du + dv * dv;
+}
+
+// Match visible field stars to spots. Star k takes its nearest spot if that is within
+// gate_k (gate_px, or gate_px + grow_per_px * distance from (cu, cv)) and no other spot is
+// within amb * gate_k; a spot claimed by two stars, or lying within amb * gate_k of a
+// second visible star, is left unmatched. Returns the number of matches.
+static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow_per_px,
+                            double cu, double cv, double amb)
+{
+    const double gate_cap =
+        GATE_MAX_FRACTION * (double)((ctx->cfg.camera.width_px < ctx->cfg.camera.height_px)
+                                         ? ctx->cfg.camera.width_px
+                                         : ctx->cfg.camera.height_px);
+    for (uint32_t j = 0; j < ctx->n_work; ++j) {
+        ctx->spot_match[ctx->order[j]] = NONE16;
+    }
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        starcal_identify_field_ws_t *f = &ctx->field[k];
+        f->spot = NONE16;
+        if (!f->visible) {
+            continue;
+        }
+        double g = gate_px;
+        if (grow_per_px > 0.0) {
+            const double du = f->uv_px[0] - cu;
+            const double dv = f->uv_px[1] - cv;
+            g += grow_per_px * sqrt(du * du + dv * dv);
+        }
+        g = (g > gate_cap) ? gate_cap : g;
+        double best = INFINITY;
+        double second = INFINITY;
+        uint16_t best_j = NONE16;
+        for (uint32_t j = 0; j < ctx->n_work; ++j) {
+            const uint16_t sj = ctx->order[j];
+            const double d2 = dist2_px(&ctx->spots[sj], f->uv_px);
+            if (d2 < best) {
+                second = best;
+                best = d2;
+                best_j = sj;
+            } else if (d2 < second) {
+                second = d2;
+            }
+        }
+        if (best_j == NONE16 || best > g * g || second <= amb * amb * g * g) {
+            continue;
+        }
+        // The spot must not be near another visible star either.
+        int clash = 0;
+        for (uint32_t k2 = 0; k2 < ctx->n_field && !clash; ++k2) {
+            if (k2 != k && ctx->field[k2].visible &&
+                dist2_px(&ctx->spots[best_j], ctx->field[k2].uv_px) <= amb * amb * g * g) {
+                clash = 1;
+            }
+        }
+        if (clash) {
+            continue;
+        }
+        f->spot = best_j;
+    }
+    // A spot claimed twice is dropped from both stars.
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj == NONE16) {
+            continue;
+        }
+        if (ctx->spot_match[sj] == NONE16) {
+            ctx->spot_match[sj] = (uint16_t)k;
+        } else if (ctx->spot_match[sj] != 0xFFFEu) {
+            ctx->field[ctx->spot_match[sj]].spot = NONE16;
+            ctx->field[k].spot = NONE16;
+            ctx->spot_match[sj] = 0xFFFEu;
+        } else {
+            ctx->field[k].spot = NONE16;
+        }
+    }
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot != NONE16) {
+            ++n;
+        }
+    }
+    for (uint32_t j = 0; j < ctx->n_work; ++j) {
+        if (ctx->spot_match[ctx->order[j]] == 0xFFFEu) {
+            ctx->spot_match[ctx->order[j]] = NONE16;
+        }
+    }
+    return n;
+}
+
+// Residual (measured - predicted) of field star k with its spot, and the Jacobian of the
+// prediction with respect to x = (dtheta, cx, cy, f, q1, q2, p1, p2), where the attitude is
+// perturbed as C = exp([dtheta x]) C0, so ds/d(dtheta) = -[s x].
+static int residual_jac(const starcal_identify_t *ctx, uint32_t k, double e[2],
+                        double jac[2][NPAR])
+{
+    const starcal_identify_field_ws_t *f = &ctx->field[k];
+    double s[3];
+    double uv[2];
+    double dp[2][7];
+    double ds[2][3];
+    starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
+    if (starcal_camera_project(&ctx->fit_cam, s, uv, dp, ds) != STARCAL_OK) {
+        return 0;
+    }
+    const starcal_identify_spot_ws_t *sp = &ctx->spots[f->spot];
+    e[0] = sp->u_px - uv[0];
+    e[1] = sp->v_px - uv[1];
+    double sk[3][3];
+    starcal_m3_skew(s, sk);
+    for (int a = 0; a < 2; ++a) {
+        for (int c = 0; c < 3; ++c) {
+            double v = 0.0;
+            for (int b = 0; b < 3; ++b) {
+                v -= ds[a][b] * sk[b][c];
+            }
+            jac[a][c] = v;
+        }
+        for (int c = 0; c < 7; ++c) {
+            jac[a][3 + c] = dp[a][c];
+        }
+    }
+    return 1;
+}
+
+// Normal equations of the MAP fit (Gauss-Newton with Gaussian priors on the intrinsics
+// about the nominal camera, Cauchy weights w = 1/(1 + |e|^2/c^2) against the outliers a
+// loose gate lets in). Fixed parameters get a unit diagonal and no coupling. Match
+// `skip` (a field index, or n_field for none) is left out. Returns the number of matches
+// used.
+static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double robust_px,
+                          uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
+{
+    const double inv_s2 = 1.0 / (ctx->sigma_eff_px * ctx->sigma_eff_px);
+    for (int i = 0; i < NPAR * NPAR; ++i) {
+        hm[i] = 0.0;
+    }
+    for (int i = 0; i < NPAR; ++i) {
+        g[i] = 0.0;
+    }
+    uint32_t used = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (k == skip || ctx->field[k].spot == NONE16) {
+            continue;
+        }
+        double e[2];
+        double jac[2][NPAR];
+        if (!residual_jac(ctx, k, e, jac)) {
+            continue;
+        }
+        double wgt = inv_s2;
+        if (robust_px > 0.0) {
+            wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
+        }
+        for (int a = 0; a < 2; ++a) {
+            for (int i = 0; i < NPAR; ++i) {
+                if (!((mask >> i) & 1u)) {
+                    continue;
+                }
+                g[i] += wgt * jac[a][i] * e[a];
+                for (int j = 0; j < NPAR; ++j) {
+                    if ((mask >> j) & 1u) {
+                        hm[i * NPAR + j] += wgt * jac[a][i] * jac[a][j];
+                    }
+                }
+            }
+        }
+        ++used;
+    }
+    double p[7];
+    double p0[7];
+    model_params(ctx, p);
+    starcal_camera_params_to_array(&ctx->cfg.camera.p, p0);
+    for (int i = 0; i < NPAR; ++i) {
+        if (!((mask >> i) & 1u)) {
+            hm[i * NPAR + i] = 1.0;
+            continue;
+        }
+        if (i >= 3) {
+            const double ps = ctx->prior_sigma[i - 3];
+            hm[i * NPAR + i] += 1.0 / (ps * ps);
+            g[i] -= (p[i - 3] - p0[i - 3]) / (ps * ps);
+        }
+    }
+    return used;
+}
+
+// Gauss-Newton on the local model. Returns 1 on success (model updated), 0 if the
+// normal matrix is not positive definite or the camera became non-physical (model then
+// left at its last valid state).
+static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, uint32_t skip)
+{
+    double hm[NPAR * NPAR];
+    double g[NPAR];
+    for (int it = 0; it < FIT_MAX_IT; ++it) {
+        if (normal_eq(ctx, mask, robust_px, skip, hm, g) < 2) {
+            return 0;
+        }
+        if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
+            return 0;
+        }
+        double dx[NPAR];
+        starcal_mat_chol_solve(NPAR, hm, g, dx);
+        double dq[4];
+        double qn[4];
+        starcal_q_exp(dx, dq);
+        starcal_q_mul(dq, ctx->fit_q_si, qn);
+        double p[7];
+        model_params(ctx, p);
+        double step = sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]);
+        for (int i = 0; i < 7; ++i) {
+            p[i] += dx[3 + i];
+            const double rel = fabs(dx[3 + i]) / ctx->prior_sigma[i];
+            step = (rel > step) ? rel : step;
+        }
+        starcal_camera_params_t np;
+        starcal_camera_params_from_array(p, &np);
+        if (starcal_camera_params_check(&np) != STARCAL_OK ||
+            starcal_q_normalize(qn, ctx->fit_q_si) != STARCAL_OK) {
+            return 0;
+        }
+        ctx->fit_cam.p = np;
+        if (step < FIT_STEP_TOL) {
+            break;
+        }
+    }
+    return 1;
+}
+
+static double match_rms_px(const starcal_identify_t *ctx)
+{
+    double s = 0.0;
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot == NONE16) {
+            continue;
+        }
+        double e[2];
+        double jac[2][NPAR];
+        if (residual_jac(ctx, k, e, jac)) {
+            s += e[0] * e[0] + e[1] * e[1];
+            ++n;
+        }
+    }
+    return (n > 0) ? sqrt(s / (2.0 * (double)n)) : 0.0;
+}
+
+// Leave-one-out check of every match: refit without it (from the full fit) and test its
+// residual against the prediction covariance J H^-1 J^T + sigma^2 E with the chi-square
+// gate gate_sigma^2. Returns the field index of the worst failing match, or n_field if
+// all pass; *ok = 0 if a fit failed.
+static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
+{
+    const starcal_camera_t cam0 = ctx->fit_cam;
+    double q0[4];
+    memcpy(q0, ctx->fit_q_si, sizeof q0);
+    const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
+    const double gate2 = ctx->cfg.gate_sigma * ctx->cfg.gate_sigma;
+    uint32_t worst = ctx->n_field;
+    double worst_m2 = gate2;
+    *ok = 1;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot == NONE16) {
+            continue;
+        }
+        ctx->fit_cam = cam0;
+        memcpy(ctx->fit_q_si, q0, sizeof q0);
+        if (!fit_model(ctx, FIT_ALL, 0.0, k)) {
+            *ok = 0;
+            break;
+        }
+        double hm[NPAR * NPAR];
+        double g[NPAR];
+        (void)normal_eq(ctx, FIT_ALL, 0.0, k, hm, g);
+        double e[2];
+        double jac[2][NPAR];
+        if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK || !residual_jac(ctx, k, e, jac)) {
+            *ok = 0;
+            break;
+        }
+        // Prediction covariance of the left-out star, C = J H^-1 J^T + s2 E (2x2).
+        double hj[2][NPAR];
+        starcal_mat_chol_solve(NPAR, hm, jac[0], hj[0]);
+        starcal_mat_chol_solve(NPAR, hm, jac[1], hj[1]);
+        double c[2][2];
+        for (int a = 0; a < 2; ++a) {
+            for (int b = 0; b < 2; ++b) {
+                double v = 0.0;
+                for (int i = 0; i < NPAR; ++i) {
+                    v += jac[a][i] * hj[b][i];
+                }
+                c[a][b] = v + ((a == b) ? s2 : 0.0);
+            }
+        }
+        const double det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+        if (!(det > 0.0)) {
+            *ok = 0;
+            break;
+        }
+        const double m2 =
+            (c[1][1] * e[0] * e[0] - 2.0 * c[0][1] * e[0] * e[1] + c[0][0] * e[1] * e[1]) / det;
+        if (m2 > worst_m2) {
+            worst_m2 = m2;
+            worst = k;
+        }
+    }
+    ctx->fit_cam = cam0;
+    memcpy(ctx->fit_q_si, q0, sizeof q0);
+    return worst;
+}
+
+static uint32_t count_matches(const starcal_identify_t *ctx)
+{
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        n += (ctx->field[k].spot != NONE16) ? 1u : 0u;
+    }
+    return n;
+}
+
+static int enough(const starcal_identify_t *ctx, uint32_t n)
+{
+    return n >= ctx->cfg.min_matches &&
+           (double)n >= ctx->cfg.min_match_fraction * (double)ctx->n_work;
+}
+
+// Load the catalogue stars of the field around the boresight of q_si.
+static starcal_status_t load_field(starcal_identify_t *ctx, const double q_si[4],
+                                   double extra_rad)
+{
+    double bore_i[3];
+    const double z_s[3] = {0.0, 0.0, 1.0};
+    const double q_is[4] = {q_si[0], -q_si[1], -q_si[2], -q_si[3]};
+    starcal_q_rotate(q_is, z_s, bore_i);
+    size_t n = 0;
+    starcal_status_t st = ctx->sky.cone(ctx->sky.user, bore_i, ctx->field_radius_rad + extra_rad,
+                                        ctx->field_idx, STARCAL_MAX_IDENTIFY_FIELD, &n);
+    if (st == STARCAL_ERR_CAPACITY) {
+        st = STARCAL_OK; // the first STARCAL_MAX_IDENTIFY_FIELD stars still verify
+    }
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (n > STARCAL_MAX_IDENTIFY_FIELD) {
+        n = STARCAL_MAX_IDENTIFY_FIELD;
+    }
+    uint32_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+        starcal_identify_field_ws_t *f = &ctx->field[m];
+        if (ctx->field_idx[i] >= ctx->sky.n_stars) {
+            continue;
+        }
+        st = ctx->sky.star(ctx->sky.user, ctx->field_idx[i], f->r_i);
+        if (st != STARCAL_OK) {
+            return st;
+        }
+        f->star = ctx->field_idx[i];
+        f->spot = NONE16;
+        f->visible = 0;
+        ++m;
+    }
+    ctx->n_field = m;
+    return STARCAL_OK;
+}
+
+// Verification of a hypothesis attitude (step 3 of the outline). The local model starts
+// at (q_si, nominal camera). gate0/grow/cu/cv/amb0 describe the first, loose matching.
+// Returns 1 if accepted (field[].spot hold the verified matches), else 0; *st carries a
+// catalogue error.
+static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_rad,
+                  double gate0, double grow, double cu, double cv, double amb0,
+                  starcal_status_t *st)
+{
+    *st = load_field(ctx, q_si, extra_rad);
+    if (*st != STARCAL_OK || ctx->n_field < 3) {
+        return 0;
+    }
+    ctx->fit_cam = ctx->cfg.camera;
+    memcpy(ctx->fit_q_si, q_si, sizeof ctx->fit_q_si);
+    predict_field(ctx, gate0);
+    uint32_t n = match_field(ctx, gate0, grow, cu, cv, amb0);
+    if (n < 3) {
+        return 0;
+    }
+    // Attitude, focal length and principal point, robustly; then match at the mid gate
+    // (distortion still unfitted), twice.
+    for (int pass = 0; pass < 2; ++pass) {
+        if (!fit_model(ctx, FIT_ATT | FIT_F | FIT_PP, ctx->gate_mid_px, ctx->n_field)) {
+            return 0;
+        }
+        predict_field(ctx, ctx->gate_mid_px);
+        n = match_field(ctx, ctx->gate_mid_px, 0.0, 0.0, 0.0, 1.0);
+        if (n < ctx->cfg.min_matches) {
+            return 0;
+        }
+    }
+    // The full local camera, then the tight gate with the ambiguity radius, twice.
+    for (int pass = 0; pass < 2; ++pass) {
+        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : ctx->gate_tight_px,
+                       ctx->n_field)) {
+            return 0;
+        }
+        predict_field(ctx, ctx->gate_tight_px);
+        n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
+        if (!enough(ctx, n)) {
+            return 0;
+        }
+    }
+    if (!fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+        return 0;
+    }
+    // Every match on its own: leave-one-out prediction inside the chi-square gate.
+    for (int round = 0; round <= VERIFY_MAX_ROUNDS; ++round) {
+        int ok = 0;
+        const uint32_t worst = loo_worst(ctx, &ok);
+        if (!ok) {
+            return 0;
+        }
+        if (worst == ctx->n_field) {
+            return enough(ctx, count_matches(ctx));
+        }
+        if (round == VERIFY_MAX_ROUNDS) {
+            return 0; // still failing matches: reject the candidate rather than guess
+        }
+        ctx->spot_match[ctx->field[worst].spot] = NONE16;
+        ctx->field[worst].spot = NONE16;
+        if (!enough(ctx, count_matches(ctx)) || !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+            return 0;
+        }
+    }
+    return 0;
+}
+
+static void result_clear(starcal_identify_result_t *res, size_t n_spots)
+{
+    for (size_t i = 0; i < STARCAL_MAX_IDENTIFY_SPOTS; ++i) {
+        res->star_of_spot[i] = NONE16;
+    }
+    res->n_spots = (uint32_t)n_spots;
+    res->n_matched = 0;
+    res->solved = 0;
+    res->mode = STARCAL_IDENTIFY_MODE_NONE;
+    starcal_q_identity(res->q_si);
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            res->cov_rad2[i][j] = 0.0;
+        }
+    }
+    res->residual_rms_px = 0.0;
+    res->nominal_rms_px = 0.0;
+    res->n_triangles = 0;
+    res->n_candidates = 0;
+}
+
+// Final attitude of the verified pairs with the nominal camera (step 5), written to res.
+static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
+                  starcal_identify_result_t *res)
+{
+    static const uint32_t cap = STARCAL_MAX_IDENTIFY_SPOTS;
+    starcal_attitude_obs_t *obs = ctx->obs;
+    uint32_t n = 0;
+    const double sig_rad = ctx->cfg.centroid_sigma_px * ctx->ifov_rad;
+    for (uint32_t k = 0; k < ctx->n_field && n < cap; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj == NONE16) {
+            continue;
+        }
+        memcpy(obs[n].b_s, ctx->spots[sj].s_s, sizeof obs[n].b_s);
+        memcpy(obs[n].r_i, ctx->field[k].r_i, sizeof obs[n].r_i);
+        obs[n].sigma_rad = sig_rad;
+        ++n;
+    }
+    starcal_attitude_result_t att;
+    if (starcal_attitude_solve(obs, n, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+        return 0;
+    }
+    res->residual_rms_px = match_rms_px(ctx);
+    // Nominal-camera residuals at the final attitude.
+    double s2 = 0.0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj == NONE16) {
+            continue;
+        }
+        double s[3];
+        double uv[2];
+        starcal_q_rotate(att.q_si, ctx->field[k].r_i, s);
+        if (starcal_camera_project(&ctx->cfg.camera, s, uv, NULL, NULL) == STARCAL_OK) {
+            s2 += dist2_px(&ctx->spots[sj], uv);
+        }
+        res->star_of_spot[ctx->spots[sj].index] = ctx->field[k].star;
+    }
+    res->nominal_rms_px = sqrt(s2 / (2.0 * (double)n));
+    memcpy(res->q_si, att.q_si, sizeof res->q_si);
+    memcpy(res->cov_rad2, att.cov_rad2, sizeof res->cov_rad2);
+    res->n_matched = n;
+    res->solved = 1;
+    res->mode = mode;
+    return 1;
+}
+
+// ---- lost in space ----------------------------------------------------------------------
+
+static double lo_of(const starcal_identify_t *ctx, double theta)
+{
+    const double lo = theta * (1.0 - ctx->eps_rel) - ctx->eps_abs_rad;
+    return (lo > 0.0) ? lo : 0.0;
+}
+
+static double hi_of(const starcal_identify_t *ctx, double theta)
+{
+    return theta * (1.0 + ctx->eps_rel) + ctx->eps_abs_rad;
+}
+
+// Pyramid order (Mortari et al. 2004): the n-th triple (i, i+dj, i+dj+dk) of spots
+// 0..m-1 visits widely spread triples first, so one false or missing bright spot does not
+// stall the search on triangles that all contain it.
+static int triple_at(uint32_t m, uint32_t t, uint32_t tri[3])
+{
+    uint32_t c = 0;
+    for (uint32_t dj = 1; dj + 1 < m; ++dj) {
+        for (uint32_t dk = 1; dj + dk < m; ++dk) {
+            for (uint32_t i = 0; i + dj + dk < m; ++i) {
+                if (c == t) {
+                    tri[0] = i;
+                    tri[1] = i + dj;
+                    tri[2] = i + dj + dk;
+                    return 1;
+                }
+                ++c;
+            }
+        }
+    }
+    return 0;
+}
+
+static double triple_product(const double a[3], const double b[3], const double c[3])
+{
+    double bc[3];
+    starcal_v3_cross(b, c, bc);
+    return starcal_v3_dot(a, bc);
+}
+
+// Candidate star triangles for spot triangle (P, A, B) with P the vertex between the two
+// shorter sides. Returns the number of candidates written to ctx->cand, or -1 if the
+// triangle is unusable (index window over capacity, too ambiguous), or -2 with *st set on
+// a catalogue error.
+static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const double *sa,
+                               const double *sb, starcal_status_t *st)
+{
+    const double t_pa = starcal_v3_angle(sp, sa);
+    const double t_pb = starcal_v3_angle(sp, sb);
+    const double t_ab = starcal_v3_angle(sa, sb);
+    if (hi_of(ctx, t_ab) > ctx->sky.max_pair_rad || t_pa < 3.0 * ctx->eps_abs_rad ||
+        t_pb < 3.0 * ctx->eps_abs_rad) {
+        return -1;
+    }
+    // Handedness is only usable when the triple product is well above its uncertainty
+    // (each vertex uncertain by about the largest side tolerance); otherwise the triangle
+    // is nearly degenerate and not distinctive.
+    const double tp = triple_product(sp, sa, sb);
+    const double tp_err = (t_pa + t_pb + t_ab) * (hi_of(ctx, t_ab) - t_ab);
+    if (fabs(tp) < 3.0 * tp_err) {
+        return -1;
+    }
+    size_t n1 = 0;
+    size_t n2 = 0;
+    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pa), hi_of(ctx, t_pa), ctx->pairs_ij,
+                         STARCAL_MAX_IDENTIFY_PAIRS, &n1);
+    if (*st == STARCAL_ERR_CAPACITY) {
+        *st = STARCAL_OK;
+        return -1;
+    }
+    if (*st != STARCAL_OK) {
+        return -2;
+    }
+    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pb), hi_of(ctx, t_pb), ctx->pairs_ik,
+                         STARCAL_MAX_IDENTIFY_PAIRS, &n2);
+    if (*st == STARCAL_ERR_CAPACITY) {
+        *st = STARCAL_OK;
+        return -1;
+    }
+    if (*st != STARCAL_OK) {
+        return -2;
+    }
+    n1 = (n1 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n1;
+    n2 = (n2 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n2;
+    // Join links: star x -> partners z with |x z| in the P-B window.
+    uint32_t links = 0;
+    for (size_t i = 0; i < n2; ++i) {
+        const uint16_t ab[2] = {ctx->pairs_ik[i].a, ctx->pairs_ik[i].b};
+        if (ab[0] >= ctx->sky.n_stars || ab[1] >= ctx->sky.n_stars) {
+            continue;
+        }
+        for (int o = 0; o < 2; ++o) {
+            ctx->partner[links] = ab[1 - o];
+            ctx->next[links] = ctx->head[ab[o]];
+            ctx->head[ab[o]] = (uint16_t)links;
+            ++links;
+        }
+    }
+    const double c_lo = cos(hi_of(ctx, t_ab));
+    const double c_hi = cos(lo_of(ctx, t_ab));
+    const int sign = (tp > 0.0) ? 1 : -1;
+    const uint32_t cap = ctx->cfg.max_candidates_per_triangle;
+    int nc = 0;
+    int overflow = 0;
+    for (size_t i = 0; i < n1 && !overflow && *st == STARCAL_OK; ++i) {
+        for (int o = 0; o < 2 && !overflow; ++o) {
+            const uint16_t x = o ? ctx->pairs_ij[i].b : ctx->pairs_ij[i].a;
+            const uint16_t y = o ? ctx->pairs_ij[i].a : ctx->pairs_ij[i].b;
+            if (x >= ctx->sky.n_stars || y >= ctx->sky.n_stars) {
+                continue;
+            }
+            uint16_t l = ctx->head[x];
+            if (l == NONE16) {
+                continue;
+            }
+            double ux[3];
+            double uy[3];
+            *st = ctx->sky.star(ctx->sky.user, x, ux);
+            if (*st == STARCAL_OK) {
+                *st = ctx->sky.star(ctx->sky.user, y, uy);
+            }
+            if (*st != STARCAL_OK) {
+                break;
+            }
+            // The chain of x has at most 2 * n2 links: bounded.
+            for (uint32_t guard = 0; l != NONE16 && guard < links; ++guard, l = ctx->next[l]) {
+                const uint16_t z = ctx->partner[l];
+                if (z == y) {
+                    continue;
+                }
+                double uz[3];
+                *st = ctx->sky.star(ctx->sky.user, z, uz);
+                if (*st != STARCAL_OK) {
+                    break;
+                }
+                const double c = starcal_v3_dot(uy, uz);
+                if (c < c_lo || c > c_hi) {
+                    continue;
+                }
+                if (((triple_product(ux, uy, uz) > 0.0) ? 1 : -1) != sign) {
+                    continue;
+                }
+                if ((uint32_t)nc >= cap) {
+                    overflow = 1;
+                    break;
+                }
+                ctx->cand[nc][0] = x;
+                ctx->cand[nc][1] = y;
+                ctx->cand[nc][2] = z;
+                ++nc;
+            }
+        }
+    }
+    // Reset the heads that were touched.
+    for (size_t i = 0; i < n2; ++i) {
+        if (ctx->pairs_ik[i].a < ctx->sky.n_stars) {
+            ctx->head[ctx->pairs_ik[i].a] = NONE16;
+        }
+        if (ctx->pairs_ik[i].b < ctx->sky.n_stars) {
+            ctx->head[ctx->pairs_ik[i].b] = NONE16;
+        }
+    }
+    if (*st != STARCAL_OK) {
+        return -2;
+    }
+    return overflow ? -1 : nc;
+}
+
+static starcal_status_t check_call(const starcal_identify_t *ctx, const starcal_spot_t *spots,
+                                   size_t n, const starcal_identify_result_t *res)
+{
+    if (ctx == NULL || res == NULL || (spots == NULL && n > 0)) {
+        return STARCAL_ERR_NULL;
+    }
+    if (ctx->magic != IDENTIFY_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if (n > STARCAL_MAX_IDENTIFY_SPOTS) {
+        return STARCAL_ERR_CAPACITY;
+    }
+    return STARCAL_OK;
+}
+
+static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result_t *res)
+{
+    const uint32_t m =
+        (ctx->n_work < ctx->cfg.max_lis_spots) ? ctx->n_work : ctx->cfg.max_lis_spots;
+    if (m < 3) {
+        return STARCAL_OK;
+    }
+    uint32_t total = 0;
+    for (uint32_t t = 0; t < ctx->cfg.max_triangles; ++t) {
+        uint32_t tri[3];
+        if (!triple_at(m, t, tri)) {
+            break;
+        }
+        res->n_triangles++;
+        const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
+                                                  &ctx->spots[ctx->order[tri[1]]],
+                                                  &ctx->spots[ctx->order[tri[2]]]};
+        // Pivot: the vertex opposite the longest side (its two sides are the shortest,
+        // so their pair windows are the smallest).
+        const double side[3] = {starcal_v3_angle(s[1]->s_s, s[2]->s_s),
+                                starcal_v3_angle(s[0]->s_s, s[2]->s_s),
+                                starcal_v3_angle(s[0]->s_s, s[1]->s_s)};
+        int pv = 0;
+        for (int i = 1; i < 3; ++i) {
+            if (side[i] > side[pv]) {
+                pv = i;
+            }
+        }
+        const starcal_identify_spot_ws_t *sp = s[pv];
+        const starcal_identify_spot_ws_t *sa = s[(pv + 1) % 3];
+        const starcal_identify_spot_ws_t *sb = s[(pv + 2) % 3];
+        starcal_status_t st = STARCAL_OK;
+        const int nc = triangle_candidates(ctx, sp->s_s, sa->s_s, sb->s_s, &st);
+        if (nc == -2) {
+            return st;
+        }
+        for (int c = 0; c < nc; ++c) {
+            if (total >= ctx->cfg.max_candidates) {
+                return STARCAL_OK;
+            }
+            ++total;
+            res->n_candidates++;
+            starcal_attitude_obs_t obs[3];
+            const starcal_identify_spot_ws_t *sv[3] = {sp, sa, sb};
+            for (int v = 0; v < 3; ++v) {
+                memcpy(obs[v].b_s, sv[v]->s_s, sizeof obs[v].b_s);
+                st = ctx->sky.star(ctx->sky.user, ctx->cand[c][v], obs[v].r_i);
+                if (st != STARCAL_OK) {
+                    return st;
+                }
+                obs[v].sigma_rad = ctx->ifov_rad;
+            }
+            starcal_attitude_result_t att;
+            if (starcal_attitude_solve(obs, 3, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+                continue;
+            }
+            // Per-star loose gate: base + (focal error + rotation error of a triangle fit)
+            // times the distance from the triangle's centroid.
+            const double cu = (sp->u_px + sa->u_px + sb->u_px) / 3.0;
+            const double cv = (sp->v_px + sa->v_px + sb->v_px) / 3.0;
+            double l2 = 0.0;
+            for (int v = 0; v < 3; ++v) {
+                l2 += (sv[v]->u_px - cu) * (sv[v]->u_px - cu) +
+                      (sv[v]->v_px - cv) * (sv[v]->v_px - cv);
+            }
+            const double l_px = sqrt(l2 / 3.0);
+            const double grow = ctx->cfg.focal_tol_rel +
+                                (2.0 * ctx->cfg.distortion_tol_px +
+                                 3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
+                                    (l_px > 1.0 ? l_px : 1.0);
+            if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, &st)) {
+                if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
+                    return STARCAL_OK;
+                }
+            }
+            if (st != STARCAL_OK) {
+                return st;
+            }
+        }
+    }
+    return STARCAL_OK;
+}
+
+starcal_status_t starcal_identify_lost_in_space(starcal_identify_t *ctx,
+                                                const starcal_spot_t *spots, size_t n,
+                                                starcal_identify_result_t *res)
+{
+    starcal_status_t st = check_call(ctx, spots, n, res);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    st = prepare_spots(ctx, spots, n);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    result_clear(res, n);
+    st = run_lis(ctx, res);
+    if (st != STARCAL_OK) {
+        result_clear(res, n);
+    }
+    return st;
+}
+
+starcal_status_t starcal_identify_track(starcal_identify_t *ctx, const starcal_spot_t *spots,
+                                        size_t n, const double q_si_pred[4],
+                                        const double cov_pred_rad2[3][3],
+                                        starcal_identify_result_t *res)
+{
+    starcal_status_t st = check_call(ctx, spots, n, res);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (q_si_pred == NULL || cov_pred_rad2 == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    double tr = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        if (!isfinite(q_si_pred[i])) {
+            return STARCAL_ERR_NONFINITE;
+        }
+    }
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            if (!isfinite(cov_pred_rad2[i][j])) {
+                return STARCAL_ERR_NONFINITE;
+            }
+        }
+        if (cov_pred_rad2[i][i] < 0.0) {
+            return STARCAL_ERR_RANGE;
+        }
+        tr += cov_pred_rad2[i][i];
+    }
+    const double qn = sqrt(q_si_pred[0] * q_si_pred[0] + q_si_pred[1] * q_si_pred[1] +
+                           q_si_pred[2] * q_si_pred[2] + q_si_pred[3] * q_si_pred[3]);
+    if (fabs(qn - 1.0) > 1e-6) {
+        return STARCAL_ERR_RANGE;
+    }
+    st = prepare_spots(ctx, spots, n);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    result_clear(res, n);
+    // Loose gate: the nominal-camera prediction error (focal length over the field,
+    // distortion, principal point's perspective residual, noise) plus 3-sigma of the
+    // prediction (the trace bounds the largest eigenvalue).
+    const double sig_pred_rad = sqrt(tr);
+    const double gate = ctx->gate_loose_px + ctx->cfg.focal_tol_rel * ctx->r_max_px +
+                        3.0 * sig_pred_rad / ctx->ifov_rad;
+    double q[4];
+    const double q_unit[4] = {q_si_pred[0] / qn, q_si_pred[1] / qn, q_si_pred[2] / qn,
+                              q_si_pred[3] / qn};
+    memcpy(q, q_unit, sizeof q);
+    const double cap = GATE_MAX_FRACTION * (double)((ctx->cfg.camera.width_px <
+                                                     ctx->cfg.camera.height_px)
+                                                        ? ctx->cfg.camera.width_px
+                                                        : ctx->cfg.camera.height_px);
+    if (ctx->n_work >= 3 && gate <= cap) {
+        if (verify(ctx, q, clampd(3.0 * sig_pred_rad, 0.0, 0.2), gate, 0.0, 0.0, 0.0, 1.0,
+                   &st)) {
+            if (finish(ctx, STARCAL_IDENTIFY_MODE_TRACKING, res)) {
+                return STARCAL_OK;
+            }
+        }
+        if (st != STARCAL_OK) {
+            result_clear(res, n);
+            return st;
+        }
+    }
+    result_clear(res, n);
+    st = run_lis(ctx, res);
+    if (st != STARCAL_OK) {
+        result_clear(res, n);
+    }
+    return st;
+}
