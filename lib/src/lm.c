@@ -1,0 +1,823 @@
+// Levenberg–Marquardt with streamed normal equations and per-group Schur elimination.
+// References: Madsen, Nielsen & Tingleff, "Methods for non-linear least squares
+// problems" (2004), Alg. 3.16 and eq. 3.15 (Marquardt scaling); Triggs et al., "Bundle
+// adjustment — a modern synthesis" (2000) §6.1 (Schur complement); Huber (1981) and
+// Rousseeuw & Croux (1993) for the 1.4826 MAD scale.
+#include "starcal_lm.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "starcal_math.h"
+#include "starcal_port.h"
+
+#define LM_MAGIC 0x4C4D3031u /* "LM01" */
+
+enum {
+    PH_EVAL = 1,   // accumulate normal equations at xt
+    PH_SCALE = 2,  // histogram of |r_i| at x
+    PH_REJECT = 3, // outlier rejection sweep at x
+    PH_DONE = 4
+};
+
+#define LM_MU_MAX 1e32
+#define LM_SINGULAR_COND 1e300
+
+void starcal_lm_options_default(starcal_lm_options_t *opt)
+{
+    if (opt == NULL) {
+        return;
+    }
+    opt->max_iterations = 100;
+    opt->gradient_tol = 1e-12;
+    opt->step_tol = 1e-12;
+    opt->cost_tol = 1e-14;
+    opt->initial_tau = 1e-4;
+    opt->loss = STARCAL_LM_LOSS_HUBER;
+    opt->loss_k = 1.345;
+    opt->reject_sigma = 5.0;
+    opt->max_passes = 4;
+}
+
+static int is_finite(double v)
+{
+    return isfinite(v) ? 1 : 0;
+}
+
+static void bit_set(uint8_t *bits, uint32_t i)
+{
+    bits[i >> 3] = (uint8_t)(bits[i >> 3] | (uint8_t)(1u << (i & 7u)));
+}
+
+static int bit_get(const uint8_t *bits, uint32_t i)
+{
+    return (bits[i >> 3] >> (i & 7u)) & 1;
+}
+
+starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *opt,
+                                 const starcal_lm_problem_t *prob)
+{
+    if (lm == NULL || prob == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    starcal_lm_options_t o;
+    if (opt != NULL) {
+        o = *opt;
+    } else {
+        starcal_lm_options_default(&o);
+    }
+    if (o.max_iterations < 1 || o.max_iterations > 10000 || o.max_passes > 20) {
+        return STARCAL_ERR_CONFIG;
+    }
+    if (!is_finite(o.gradient_tol) || !is_finite(o.step_tol) || !is_finite(o.cost_tol) ||
+        !is_finite(o.initial_tau) || !is_finite(o.loss_k) || !is_finite(o.reject_sigma) ||
+        o.gradient_tol < 0.0 || o.step_tol < 0.0 || o.cost_tol < 0.0 ||
+        !(o.initial_tau > 0.0) || o.initial_tau > 1e6 || !(o.loss_k > 0.0) ||
+        o.reject_sigma < 0.0) {
+        return STARCAL_ERR_CONFIG;
+    }
+    if (o.loss != STARCAL_LM_LOSS_NONE && o.loss != STARCAL_LM_LOSS_HUBER &&
+        o.loss != STARCAL_LM_LOSS_CAUCHY) {
+        return STARCAL_ERR_CONFIG;
+    }
+    if (prob->n_params < 1 || prob->n_params > STARCAL_LM_NMAX ||
+        prob->n_local > STARCAL_LM_MAX_LOCAL || prob->n_blocks < 1 ||
+        prob->n_blocks > STARCAL_MAX_LM_BLOCKS) {
+        return STARCAL_ERR_RANGE;
+    }
+    uint32_t n_free = 0;
+    for (uint32_t i = 0; i < prob->n_params; ++i) {
+        const starcal_lm_param_t *p = &prob->param[i];
+        if (!is_finite(p->x0) || !is_finite(p->prior_mean) || !is_finite(p->prior_sigma)) {
+            return STARCAL_ERR_NONFINITE;
+        }
+        if (p->prior_sigma < 0.0) {
+            return STARCAL_ERR_RANGE;
+        }
+        if (!p->fixed) {
+            ++n_free;
+        }
+    }
+    if (n_free == 0) {
+        return STARCAL_ERR_LM_NO_PARAMS;
+    }
+    memset(lm, 0, sizeof *lm);
+    lm->opt = o;
+    lm->prob = *prob;
+    for (uint32_t i = 0; i < prob->n_params; ++i) {
+        lm->x[i] = prob->param[i].x0;
+        lm->xt[i] = lm->x[i];
+        const double s = prob->param[i].prior_sigma;
+        lm->prior_info[i] = (s > 0.0 && !prob->param[i].fixed) ? 1.0 / (s * s) : 0.0;
+    }
+    lm->res.n_params = prob->n_params;
+    lm->res.n_free = n_free;
+    lm->phase = PH_EVAL;
+    lm->trial_is_initial = 1;
+    lm->magic = LM_MAGIC;
+    return STARCAL_OK;
+}
+
+// Robust weight w and loss rho for a block with squared norm t2 (scale c, c > 0).
+static void robust(const starcal_lm_t *lm, double t2, double *w, double *rho)
+{
+    const double c = lm->opt.loss_k * lm->scale;
+    if (lm->pass == 0 || lm->opt.loss == STARCAL_LM_LOSS_NONE || !(c > 0.0)) {
+        *w = 1.0;
+        *rho = t2;
+        return;
+    }
+    if (lm->opt.loss == STARCAL_LM_LOSS_HUBER) {
+        const double t = sqrt(t2);
+        if (t <= c) {
+            *w = 1.0;
+            *rho = t2;
+        } else {
+            *w = c / t;
+            *rho = 2.0 * c * t - c * c;
+        }
+        return;
+    }
+    // Cauchy
+    const double z = t2 / (c * c);
+    *w = 1.0 / (1.0 + z);
+    *rho = c * c * log1p(z);
+}
+
+static void acc_reset(starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    memset(lm->acc_h, 0, sizeof(double) * n * n);
+    memset(lm->acc_g, 0, sizeof(double) * n);
+    lm->acc_cost = 0.0;
+    lm->acc_wr2 = 0.0;
+    lm->acc_r2 = 0.0;
+    lm->acc_rows = 0;
+    lm->acc_blocks = 0;
+    lm->acc_groups = 0;
+    lm->acc_singular = 0;
+    lm->grp_open = 0;
+}
+
+static void grp_reset(starcal_lm_t *lm, uint32_t id)
+{
+    const uint32_t n = lm->prob.n_params;
+    const uint32_t nl = lm->prob.n_local;
+    memset(lm->grp_u, 0, sizeof(double) * nl * nl);
+    memset(lm->grp_w, 0, sizeof(double) * n * nl);
+    memset(lm->grp_b, 0, sizeof(double) * nl);
+    memset(lm->grp_h, 0, sizeof(double) * n * n);
+    memset(lm->grp_g, 0, sizeof(double) * n);
+    lm->grp_cost = 0.0;
+    lm->grp_wr2 = 0.0;
+    lm->grp_r2 = 0.0;
+    lm->grp_rows = 0;
+    lm->grp_blocks = 0;
+    lm->grp_id = id;
+    lm->grp_open = 1;
+}
+
+// Close the open group: H += H_gg - W U^-1 W^T, g += g_g - W U^-1 b_l (Schur complement,
+// Triggs et al. 2000 eq. 6.1). A group whose U is not positive definite is dropped.
+static void grp_close(starcal_lm_t *lm)
+{
+    if (!lm->grp_open) {
+        return;
+    }
+    lm->grp_open = 0;
+    if (lm->grp_blocks == 0) {
+        return;
+    }
+    const uint32_t n = lm->prob.n_params;
+    const uint32_t nl = lm->prob.n_local;
+    for (uint32_t i = 0; i < n; ++i) {
+        for (uint32_t k = i + 1; k < n; ++k) {
+            lm->grp_h[k * n + i] = lm->grp_h[i * n + k];
+        }
+    }
+    double l[STARCAL_LM_MAX_LOCAL * STARCAL_LM_MAX_LOCAL];
+    memcpy(l, lm->grp_u, sizeof(double) * nl * nl);
+    if (starcal_mat_cholesky(nl, l) != STARCAL_OK) {
+        ++lm->acc_singular;
+        return;
+    }
+    // Z = U^-1 W^T, column by column of W^T (one row of W per global parameter).
+    double z[STARCAL_LM_NMAX][STARCAL_LM_MAX_LOCAL];
+    for (uint32_t i = 0; i < n; ++i) {
+        starcal_mat_chol_solve(nl, l, &lm->grp_w[i * nl], z[i]);
+    }
+    double ub[STARCAL_LM_MAX_LOCAL];
+    starcal_mat_chol_solve(nl, l, lm->grp_b, ub);
+    for (uint32_t i = 0; i < n; ++i) {
+        double gi = lm->grp_g[i];
+        for (uint32_t a = 0; a < nl; ++a) {
+            gi -= lm->grp_w[i * nl + a] * ub[a];
+        }
+        lm->acc_g[i] += gi;
+        for (uint32_t j = 0; j < n; ++j) {
+            double hij = lm->grp_h[i * n + j];
+            for (uint32_t a = 0; a < nl; ++a) {
+                hij -= lm->grp_w[i * nl + a] * z[j][a];
+            }
+            lm->acc_h[i * n + j] += hij;
+        }
+    }
+    lm->acc_cost += lm->grp_cost;
+    lm->acc_wr2 += lm->grp_wr2;
+    lm->acc_r2 += lm->grp_r2;
+    lm->acc_rows += lm->grp_rows;
+    lm->acc_blocks += lm->grp_blocks;
+    ++lm->acc_groups;
+}
+
+// Fold one evaluated block (weights applied) into the accumulators.
+static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j)
+{
+    const uint32_t n = lm->prob.n_params;
+    const uint32_t nl = lm->prob.n_local;
+    double t2 = 0.0;
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        t2 += b->r[r] * b->r[r];
+    }
+    double w = 1.0;
+    double rho = t2;
+    robust(lm, t2, &w, &rho);
+    if (nl > 0 && (!lm->grp_open || lm->grp_id != b->group)) {
+        grp_close(lm);
+        grp_reset(lm, b->group);
+    }
+    double *h = (nl > 0) ? lm->grp_h : lm->acc_h;
+    double *g = (nl > 0) ? lm->grp_g : lm->acc_g;
+    if (want_j) {
+        for (uint32_t r = 0; r < b->rows; ++r) {
+            const double *jr = b->j[r];
+            const double wr = w * b->r[r];
+            for (uint32_t i = 0; i < n; ++i) {
+                const double wji = w * jr[i];
+                g[i] += jr[i] * wr;
+                if (wji == 0.0) {
+                    continue;
+                }
+                for (uint32_t k = i; k < n; ++k) {
+                    h[i * n + k] += wji * jr[k];
+                }
+            }
+            if (nl > 0) {
+                const double *jl = b->jl[r];
+                for (uint32_t a = 0; a < nl; ++a) {
+                    lm->grp_b[a] += jl[a] * wr;
+                    for (uint32_t c = 0; c < nl; ++c) {
+                        lm->grp_u[a * nl + c] += w * jl[a] * jl[c];
+                    }
+                    for (uint32_t i = 0; i < n; ++i) {
+                        lm->grp_w[i * nl + a] += w * jr[i] * jl[a];
+                    }
+                }
+            }
+        }
+    }
+    if (nl > 0) {
+        lm->grp_cost += 0.5 * rho;
+        lm->grp_wr2 += w * t2;
+        lm->grp_r2 += t2;
+        lm->grp_rows += b->rows;
+        ++lm->grp_blocks;
+    } else {
+        lm->acc_cost += 0.5 * rho;
+        lm->acc_wr2 += w * t2;
+        lm->acc_r2 += t2;
+        lm->acc_rows += b->rows;
+        ++lm->acc_blocks;
+    }
+}
+
+// Mirror the upper triangle built by fold_block (the Schur terms are full already) and
+// add the priors: residual (x_i - mu_i)/sigma_i (MAP).
+static void acc_finish(starcal_lm_t *lm, const double *x)
+{
+    const uint32_t n = lm->prob.n_params;
+    grp_close(lm);
+    if (lm->prob.n_local == 0) {
+        for (uint32_t i = 0; i < n; ++i) {
+            for (uint32_t k = i + 1; k < n; ++k) {
+                lm->acc_h[k * n + i] = lm->acc_h[i * n + k];
+            }
+        }
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+        if (lm->prior_info[i] > 0.0) {
+            const double d = x[i] - lm->prob.param[i].prior_mean;
+            lm->acc_cost += 0.5 * d * d * lm->prior_info[i];
+            lm->acc_g[i] += d * lm->prior_info[i];
+            lm->acc_h[i * n + i] += lm->prior_info[i];
+        }
+    }
+}
+
+// Scaled gradient max-norm: max |g_i| / sqrt(D_ii) over free parameters.
+static double grad_norm(const starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    double m = 0.0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (lm->prob.param[i].fixed) {
+            continue;
+        }
+        const double d = lm->hmat[i * n + i];
+        const double v = (d > 0.0) ? fabs(lm->gvec[i]) / sqrt(d) : fabs(lm->gvec[i]);
+        if (v > m) {
+            m = v;
+        }
+    }
+    return m;
+}
+
+// Solve (H + mu D) h = -g over the free parameters (MNT eq. 3.15 with D = diag(H)).
+// Returns STARCAL_OK or STARCAL_ERR_MATH_NOT_POSDEF.
+static starcal_status_t solve_step(starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    uint32_t nf = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (!lm->prob.param[i].fixed) {
+            idx[nf++] = i;
+        }
+    }
+    double dmax = 0.0;
+    for (uint32_t a = 0; a < nf; ++a) {
+        const double d = lm->hmat[idx[a] * n + idx[a]];
+        if (d > dmax) {
+            dmax = d;
+        }
+    }
+    double *a_m = lm->work;
+    double rhs[STARCAL_LM_NMAX];
+    for (uint32_t a = 0; a < nf; ++a) {
+        for (uint32_t b = 0; b < nf; ++b) {
+            a_m[a * nf + b] = lm->hmat[idx[a] * n + idx[b]];
+        }
+        // Marquardt scaling with a floor so a column without information still damps.
+        double d = lm->hmat[idx[a] * n + idx[a]];
+        if (d < 1e-12 * dmax) {
+            d = 1e-12 * dmax;
+        }
+        if (!(d > 0.0)) {
+            d = 1.0;
+        }
+        a_m[a * nf + a] += lm->mu * d;
+        rhs[a] = -lm->gvec[idx[a]];
+    }
+    const starcal_status_t st = starcal_mat_cholesky(nf, a_m);
+    if (st != STARCAL_OK) {
+        return STARCAL_ERR_MATH_NOT_POSDEF;
+    }
+    double hs[STARCAL_LM_NMAX];
+    starcal_mat_chol_solve(nf, a_m, rhs, hs);
+    for (uint32_t i = 0; i < n; ++i) {
+        lm->hstep[i] = 0.0;
+    }
+    for (uint32_t a = 0; a < nf; ++a) {
+        if (!is_finite(hs[a])) {
+            return STARCAL_ERR_MATH_NOT_POSDEF;
+        }
+        lm->hstep[idx[a]] = hs[a];
+    }
+    return STARCAL_OK;
+}
+
+static double diag_or_one(const starcal_lm_t *lm, uint32_t i)
+{
+    const uint32_t n = lm->prob.n_params;
+    const double d = lm->hmat[i * n + i];
+    return (d > 0.0) ? d : 1.0;
+}
+
+static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why);
+
+// Compute the next trial step, raising mu while the damped matrix is not positive
+// definite. Ends the pass on a tiny step or on divergence.
+static void next_trial(starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    for (uint32_t tries = 0; tries < 200; ++tries) {
+        if (lm->iter_in_pass >= lm->opt.max_iterations) {
+            finish_pass(lm, STARCAL_LM_STOP_MAX_ITER);
+            return;
+        }
+        if (lm->mu > LM_MU_MAX || !is_finite(lm->mu)) {
+            finish_pass(lm, STARCAL_LM_STOP_DIVERGED);
+            return;
+        }
+        if (solve_step(lm) != STARCAL_OK) {
+            lm->mu *= lm->nu;
+            lm->nu *= 2.0;
+            continue;
+        }
+        double hn = 0.0;
+        double xn = 0.0;
+        for (uint32_t i = 0; i < n; ++i) {
+            const double d = sqrt(diag_or_one(lm, i));
+            hn += (d * lm->hstep[i]) * (d * lm->hstep[i]);
+            xn += (d * lm->x[i]) * (d * lm->x[i]);
+        }
+        hn = sqrt(hn);
+        xn = sqrt(xn);
+        if (hn <= lm->opt.step_tol * (xn + lm->opt.step_tol)) {
+            finish_pass(lm, STARCAL_LM_STOP_STEP);
+            return;
+        }
+        for (uint32_t i = 0; i < n; ++i) {
+            lm->xt[i] = lm->x[i] + lm->hstep[i];
+        }
+        lm->trial_is_initial = 0;
+        lm->phase = PH_EVAL;
+        lm->next_block = 0;
+        acc_reset(lm);
+        return;
+    }
+    finish_pass(lm, STARCAL_LM_STOP_DIVERGED);
+}
+
+static void take_acc(starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    memcpy(lm->x, lm->xt, sizeof(double) * n);
+    memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
+    memcpy(lm->gvec, lm->acc_g, sizeof(double) * n);
+    lm->cost = lm->acc_cost;
+    lm->r2_at_x = lm->acc_r2;
+    lm->wr2_at_x = lm->acc_wr2;
+    lm->rows = lm->acc_rows;
+    lm->blocks = lm->acc_blocks;
+    lm->groups = lm->acc_groups;
+    lm->singular = lm->acc_singular;
+}
+
+// Called when a full evaluation pass over the blocks has finished.
+static void eval_done(starcal_lm_t *lm)
+{
+    const uint32_t n = lm->prob.n_params;
+    acc_finish(lm, lm->xt);
+    if (lm->trial_is_initial) {
+        if (!is_finite(lm->acc_cost) || lm->acc_rows == 0) {
+            take_acc(lm);
+            finish_pass(lm, STARCAL_LM_STOP_FAILED);
+            return;
+        }
+        take_acc(lm);
+        if (lm->pass == 0) {
+            lm->res.initial_cost = lm->cost;
+        }
+        // MNT Alg. 3.16: mu0 = tau max(a_ii); with Marquardt scaling the factor is tau.
+        lm->mu = lm->opt.initial_tau;
+        lm->nu = 2.0;
+        lm->iter_in_pass = 0;
+        if (grad_norm(lm) <= lm->opt.gradient_tol) {
+            finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
+            return;
+        }
+        next_trial(lm);
+        return;
+    }
+    // Trial point evaluated: gain ratio (MNT eq. 2.18 / Alg. 3.16).
+    ++lm->iter_in_pass;
+    ++lm->res.iterations;
+    double pred = 0.0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const double d = diag_or_one(lm, i);
+        pred += lm->hstep[i] * (lm->mu * d * lm->hstep[i] - lm->gvec[i]);
+    }
+    pred *= 0.5;
+    const double fnew = lm->acc_cost;
+    const double actual = lm->cost - fnew;
+    if (is_finite(fnew) && lm->acc_rows > 0 && pred > 0.0 && actual > 0.0) {
+        const double rho = actual / pred;
+        const double fold = lm->cost;
+        take_acc(lm);
+        const double t = 2.0 * rho - 1.0;
+        double f = 1.0 - t * t * t;
+        if (f < 1.0 / 3.0) {
+            f = 1.0 / 3.0;
+        }
+        lm->mu *= f;
+        lm->nu = 2.0;
+        if (actual <= lm->opt.cost_tol * fold) {
+            finish_pass(lm, STARCAL_LM_STOP_COST);
+            return;
+        }
+        if (grad_norm(lm) <= lm->opt.gradient_tol) {
+            finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
+            return;
+        }
+    } else {
+        // A trial that does not decrease F: if the predicted decrease is itself at
+        // rounding level of F, we are at the minimum.
+        if (is_finite(fnew) && fabs(actual) <= 1e-15 * lm->cost && pred <= 1e-15 * lm->cost) {
+            finish_pass(lm, STARCAL_LM_STOP_COST);
+            return;
+        }
+        lm->mu *= lm->nu;
+        lm->nu *= 2.0;
+    }
+    next_trial(lm);
+}
+
+static void finalize(starcal_lm_t *lm);
+
+static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
+{
+    lm->res.stop = why;
+    const int robust_on =
+        (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED || !robust_on ||
+        lm->pass >= lm->opt.max_passes || !(lm->r2_at_x > 0.0)) {
+        finalize(lm);
+        return;
+    }
+    ++lm->pass;
+    lm->rms_component = sqrt(lm->r2_at_x / (double)(lm->rows > 0 ? lm->rows : 1));
+    lm->hist_max = 10.0 * lm->rms_component;
+    memset(lm->hist, 0, sizeof lm->hist);
+    lm->hist_count = 0;
+    lm->phase = PH_SCALE;
+    lm->next_block = 0;
+}
+
+// Median of |r_i| from the histogram (linear within the bin) -> s = 1.4826 MAD.
+static void scale_done(starcal_lm_t *lm)
+{
+    const uint32_t half = (lm->hist_count + 1u) / 2u;
+    uint32_t cum = 0;
+    double med = lm->hist_max;
+    const double bw = lm->hist_max / (double)STARCAL_LM_HIST_BINS;
+    for (uint32_t k = 0; k < STARCAL_LM_HIST_BINS; ++k) {
+        if (cum + lm->hist[k] >= half && lm->hist[k] > 0) {
+            const double frac = (double)(half - cum) / (double)lm->hist[k];
+            med = bw * ((double)k + frac);
+            break;
+        }
+        cum += lm->hist[k];
+    }
+    lm->scale = 1.4826 * med;
+    lm->new_rejects = 0;
+    lm->next_block = 0;
+    if (lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+        lm->phase = PH_REJECT;
+    } else {
+        lm->phase = PH_EVAL;
+        lm->trial_is_initial = 1;
+        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+        acc_reset(lm);
+    }
+}
+
+static void reject_done(starcal_lm_t *lm)
+{
+    if (lm->new_rejects == 0 && lm->pass >= 2) {
+        // Nothing new since the last robust solve: x is that solve's answer.
+        finalize(lm);
+        return;
+    }
+    lm->phase = PH_EVAL;
+    lm->trial_is_initial = 1;
+    lm->next_block = 0;
+    memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+    acc_reset(lm);
+}
+
+// Covariance (H_data / sigma2 + H_prior)^-1, correlation and the condition number of
+// the scaled normal matrix D^-1/2 H D^-1/2 over the free parameters.
+static void finalize(starcal_lm_t *lm)
+{
+    starcal_lm_result_t *res = &lm->res;
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    uint32_t nf = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (!lm->prob.param[i].fixed) {
+            idx[nf++] = i;
+        }
+    }
+    memcpy(res->x, lm->x, sizeof(double) * n);
+    res->final_cost = lm->cost;
+    res->passes = lm->pass;
+    res->scale = lm->scale;
+    res->rows_used = lm->rows;
+    res->blocks_used = lm->blocks;
+    res->groups_singular = lm->singular;
+    res->blocks_rejected = lm->n_rejected;
+    res->gradient_max_norm = grad_norm(lm);
+    const double dof = (double)lm->rows - (double)nf - (double)lm->groups * lm->prob.n_local;
+    res->sigma2_hat = (dof > 0.0) ? lm->wr2_at_x / dof : 0.0;
+    for (uint32_t i = 0; i < n; ++i) {
+        for (uint32_t k = 0; k < n; ++k) {
+            res->h[i][k] = lm->hmat[i * n + k];
+            res->cov[i][k] = 0.0;
+            res->corr[i][k] = 0.0;
+        }
+    }
+    const double s2 = (res->sigma2_hat > 0.0) ? res->sigma2_hat : 1.0;
+    double *a_m = lm->work;
+    for (uint32_t a = 0; a < nf; ++a) {
+        for (uint32_t b = 0; b < nf; ++b) {
+            double v = lm->hmat[idx[a] * n + idx[b]];
+            if (a == b) {
+                v = (v - lm->prior_info[idx[a]]) / s2 + lm->prior_info[idx[a]];
+            } else {
+                v /= s2;
+            }
+            a_m[a * nf + b] = v;
+        }
+    }
+    // Condition number of the scaled information matrix.
+    double *sc = lm->work2;
+    double dsq[STARCAL_LM_NMAX];
+    for (uint32_t a = 0; a < nf; ++a) {
+        const double d = a_m[a * nf + a];
+        dsq[a] = (d > 0.0) ? sqrt(d) : 0.0;
+    }
+    int any_zero = 0;
+    for (uint32_t a = 0; a < nf; ++a) {
+        for (uint32_t b = 0; b < nf; ++b) {
+            const double den = dsq[a] * dsq[b];
+            sc[a * nf + b] = (den > 0.0) ? a_m[a * nf + b] / den : 0.0;
+        }
+        if (!(dsq[a] > 0.0)) {
+            any_zero = 1;
+        }
+    }
+    double *evecs = lm->evecs;
+    res->condition_number = LM_SINGULAR_COND;
+    res->weakest_param = idx[0];
+    // A Jacobi run that hits its sweep bound still returns its best estimate, which is
+    // good enough for a condition number.
+    const starcal_status_t est = starcal_mat_sym_eig(nf, sc, lm->evals, evecs);
+    if (est == STARCAL_OK || est == STARCAL_ERR_MATH_NOT_CONVERGED) {
+        const double lmin = lm->evals[0];
+        const double lmax = lm->evals[nf - 1];
+        if (!any_zero && lmin > 0.0 && is_finite(lmax)) {
+            res->condition_number = lmax / lmin;
+        }
+        double best = -1.0;
+        for (uint32_t a = 0; a < nf; ++a) {
+            const double v = fabs(evecs[a * nf + 0]);
+            if (v > best) {
+                best = v;
+                res->weakest_param = idx[a];
+            }
+        }
+    }
+    if (starcal_mat_cholesky(nf, a_m) == STARCAL_OK) {
+        double *inv = lm->work2;
+        starcal_mat_chol_inverse(nf, a_m, inv);
+        for (uint32_t a = 0; a < nf; ++a) {
+            for (uint32_t b = 0; b < nf; ++b) {
+                res->cov[idx[a]][idx[b]] = inv[a * nf + b];
+            }
+        }
+        for (uint32_t a = 0; a < nf; ++a) {
+            for (uint32_t b = 0; b < nf; ++b) {
+                const double den = sqrt(inv[a * nf + a] * inv[b * nf + b]);
+                res->corr[idx[a]][idx[b]] = (den > 0.0) ? inv[a * nf + b] / den : 0.0;
+            }
+        }
+    } else {
+        res->condition_number = LM_SINGULAR_COND;
+    }
+    lm->phase = PH_DONE;
+}
+
+starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void *user,
+                                 uint32_t max_blocks)
+{
+    if (lm == NULL || eval == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (lm->magic != LM_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if (max_blocks == 0) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (lm->phase == PH_DONE) {
+        return STARCAL_ERR_STATE;
+    }
+    const uint32_t nb = lm->prob.n_blocks;
+    uint32_t budget = max_blocks;
+    // Each loop turn either evaluates one block or completes a phase; phases complete at
+    // most a bounded number of times per block budget (each needs a full sweep first).
+    for (uint32_t guard = 0; guard < max_blocks + 8u; ++guard) {
+        if (lm->phase == PH_DONE) {
+            return STARCAL_OK;
+        }
+        if (lm->next_block >= nb) {
+            const uint32_t ph = lm->phase;
+            lm->next_block = 0;
+            if (ph == PH_EVAL) {
+                eval_done(lm);
+            } else if (ph == PH_SCALE) {
+                scale_done(lm);
+            } else {
+                reject_done(lm);
+            }
+            continue;
+        }
+        if (budget == 0) {
+            return STARCAL_IN_PROGRESS;
+        }
+        const uint32_t b = lm->next_block++;
+        if (bit_get(lm->rejected, b)) {
+            continue;
+        }
+        --budget;
+        const int want_j = (lm->phase == PH_EVAL) ? 1 : 0;
+        const double *xe = (lm->phase == PH_EVAL) ? lm->xt : lm->x;
+        lm->blk.rows = 0;
+        lm->blk.group = 0;
+        const starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
+        if (st < 0) {
+            lm->res.stop = STARCAL_LM_STOP_FAILED;
+            finalize(lm);
+            return st;
+        }
+        starcal_lm_block_t *blk = &lm->blk;
+        if (blk->rows == 0 || blk->rows > STARCAL_LM_MAX_BLOCK_ROWS) {
+            continue;
+        }
+        int ok = 1;
+        for (uint32_t r = 0; r < blk->rows; ++r) {
+            if (!is_finite(blk->r[r])) {
+                ok = 0;
+            }
+        }
+        if (!ok) {
+            continue;
+        }
+        if (lm->phase == PH_EVAL) {
+            // Zero the columns of fixed parameters so they never enter H or g.
+            for (uint32_t r = 0; r < blk->rows; ++r) {
+                for (uint32_t i = 0; i < lm->prob.n_params; ++i) {
+                    if (lm->prob.param[i].fixed || !is_finite(blk->j[r][i])) {
+                        blk->j[r][i] = 0.0;
+                    }
+                }
+            }
+            fold_block(lm, blk, want_j);
+        } else if (lm->phase == PH_SCALE) {
+            for (uint32_t r = 0; r < blk->rows; ++r) {
+                const double a = fabs(blk->r[r]);
+                uint32_t k = STARCAL_LM_HIST_BINS;
+                if (a < lm->hist_max) {
+                    k = (uint32_t)(a / lm->hist_max * (double)STARCAL_LM_HIST_BINS);
+                    if (k >= STARCAL_LM_HIST_BINS) {
+                        k = STARCAL_LM_HIST_BINS - 1u;
+                    }
+                }
+                ++lm->hist[k];
+                ++lm->hist_count;
+            }
+        } else {
+            double t2 = 0.0;
+            for (uint32_t r = 0; r < blk->rows; ++r) {
+                t2 += blk->r[r] * blk->r[r];
+            }
+            const double lim = lm->opt.reject_sigma * lm->scale;
+            if (t2 > lim * lim * (double)blk->rows) {
+                bit_set(lm->rejected, b);
+                ++lm->new_rejects;
+                ++lm->n_rejected;
+            }
+        }
+    }
+    return (lm->phase == PH_DONE) ? STARCAL_OK : STARCAL_IN_PROGRESS;
+}
+
+starcal_status_t starcal_lm_solve(starcal_lm_t *lm, starcal_lm_eval_fn eval, void *user)
+{
+    // Bounded: each call processes up to 2^20 blocks; the number of sweeps is bounded by
+    // (max_passes + 1) * (max_iterations + 3) and 200 damping retries per iteration.
+    for (uint32_t k = 0; k < 100000000u; ++k) {
+        const starcal_status_t st = starcal_lm_step(lm, eval, user, 1u << 20);
+        if (st != STARCAL_IN_PROGRESS) {
+            return st;
+        }
+    }
+    return STARCAL_ERR_STATE;
+}
+
+const starcal_lm_result_t *starcal_lm_result(const starcal_lm_t *lm)
+{
+    if (lm == NULL || lm->magic != LM_MAGIC || lm->phase != PH_DONE) {
+        return NULL;
+    }
+    return &lm->res;
+}
+
+int starcal_lm_block_rejected(const starcal_lm_t *lm, uint32_t b)
+{
+    if (lm == NULL || lm->magic != LM_MAGIC || b >= lm->prob.n_blocks) {
+        return 0;
+    }
+    return bit_get(lm->rejected, b);
+}

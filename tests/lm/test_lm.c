@@ -1,0 +1,375 @@
+// Unit tests of lib/lm on problems with known answers: an exponential-plus-offset model
+// whose truth generates the data, checked against the normal equations built from a
+// dense Jacobian, against a joint solve (Schur elimination), with fixed parameters,
+// priors, outliers and the bounded step interface.
+#include "sc_test.h"
+
+#include "starcal_lm.h"
+#include "starcal_math.h"
+
+#define TOL_TRUTH 1e-9          // noise-free fit recovers the generating parameters
+#define TOL_NORMAL_REL 1e-12    // streamed vs dense normal equations, relative
+#define TOL_SCHUR_REL 1e-8      // Schur-eliminated vs joint estimate and covariance
+#define TOL_PRIOR 1e-9          // MAP with a single-parameter prior, analytic
+#define N_GROUPS 6
+#define N_PER_GROUP 20
+#define N_OBS (N_GROUPS * N_PER_GROUP)
+
+// y_i = a exp(b t_i) + d_{g(i)}: globals (a, b), one offset d_g per group.
+static const double k_a = 2.0;
+static const double k_b = -0.7;
+static const double k_d[N_GROUPS] = {0.3, -0.2, 0.5, 0.0, 0.1, -0.4};
+
+typedef struct {
+    double t[N_OBS];
+    double y[N_OBS];
+    double d_est[N_GROUPS]; // caller-held local parameters (variable projection)
+    int joint;              // 1: offsets are global parameters 2..2+N_GROUPS
+    double inv_sigma;
+} fit_t;
+
+static fit_t g_fit;
+static starcal_lm_t g_lm;
+static starcal_lm_t g_lm2;
+
+static void make_data(fit_t *f, double noise, uint64_t seed, int n_outliers)
+{
+    sc_rng_t rng = {seed};
+    for (int i = 0; i < N_OBS; ++i) {
+        const int g = i / N_PER_GROUP;
+        f->t[i] = 0.1 * (double)(i % N_PER_GROUP) + 0.05 * (double)g;
+        // Box-Muller-free noise: sum of 12 uniforms minus 6 (unit variance).
+        double e = 0.0;
+        for (int k = 0; k < 12; ++k) {
+            e += sc_rng_uniform(&rng);
+        }
+        f->y[i] = k_a * exp(k_b * f->t[i]) + k_d[g] + noise * (e - 6.0);
+    }
+    for (int i = 0; i < n_outliers; ++i) {
+        f->y[(i * 37 + 5) % N_OBS] += 0.5 + 0.05 * (double)i;
+    }
+    f->inv_sigma = 1.0;
+    for (int g = 0; g < N_GROUPS; ++g) {
+        f->d_est[g] = 0.0;
+    }
+}
+
+// Local offset optimum for a group given (a, b): the mean of y - a exp(b t).
+static void refit_group(fit_t *f, int g, const double *x)
+{
+    double s = 0.0;
+    for (int i = g * N_PER_GROUP; i < (g + 1) * N_PER_GROUP; ++i) {
+        s += f->y[i] - x[0] * exp(x[1] * f->t[i]);
+    }
+    f->d_est[g] = s / (double)N_PER_GROUP;
+}
+
+static starcal_status_t eval_fit(void *user, uint32_t b, const double *x, int want_j,
+                                 starcal_lm_block_t *out)
+{
+    fit_t *f = (fit_t *)user;
+    const int g = (int)b / N_PER_GROUP;
+    double d;
+    if (f->joint) {
+        d = x[2 + g];
+    } else {
+        if ((int)b % N_PER_GROUP == 0) {
+            refit_group(f, g, x);
+        }
+        d = f->d_est[g];
+    }
+    const double e = exp(x[1] * f->t[b]);
+    out->rows = 1;
+    out->group = (uint32_t)g;
+    out->r[0] = (x[0] * e + d - f->y[b]) * f->inv_sigma;
+    if (want_j) {
+        for (int k = 0; k < STARCAL_LM_NMAX; ++k) {
+            out->j[0][k] = 0.0;
+        }
+        out->j[0][0] = e * f->inv_sigma;
+        out->j[0][1] = x[0] * f->t[b] * e * f->inv_sigma;
+        if (f->joint) {
+            out->j[0][2 + g] = f->inv_sigma;
+        } else {
+            out->jl[0][0] = f->inv_sigma;
+        }
+    }
+    return STARCAL_OK;
+}
+
+static void setup_problem(starcal_lm_problem_t *p, int joint)
+{
+    for (int i = 0; i < STARCAL_LM_NMAX; ++i) {
+        p->param[i].x0 = 0.0;
+        p->param[i].prior_mean = 0.0;
+        p->param[i].prior_sigma = 0.0;
+        p->param[i].fixed = 0;
+    }
+    p->param[0].x0 = 1.0;
+    p->param[1].x0 = -0.2;
+    p->n_blocks = N_OBS;
+    if (joint) {
+        p->n_params = 2 + N_GROUPS;
+        p->n_local = 0;
+    } else {
+        p->n_params = 2;
+        p->n_local = 1;
+    }
+}
+
+static starcal_lm_options_t plain_options(void)
+{
+    starcal_lm_options_t o;
+    starcal_lm_options_default(&o);
+    o.loss = STARCAL_LM_LOSS_NONE;
+    o.reject_sigma = 0.0;
+    return o;
+}
+
+static void test_noise_free_joint_recovers_truth(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.0, 1u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *r = starcal_lm_result(&g_lm);
+    assert_non_null(r);
+    assert_true(r->stop != STARCAL_LM_STOP_MAX_ITER && r->stop != STARCAL_LM_STOP_FAILED &&
+                r->stop != STARCAL_LM_STOP_DIVERGED);
+    SC_ASSERT_NEAR(r->x[0], k_a, TOL_TRUTH);
+    SC_ASSERT_NEAR(r->x[1], k_b, TOL_TRUTH);
+    for (int g = 0; g < N_GROUPS; ++g) {
+        SC_ASSERT_NEAR(r->x[2 + g], k_d[g], TOL_TRUTH);
+    }
+    assert_int_equal(r->rows_used, N_OBS);
+}
+
+// The streamed normal matrix at the solution equals J^T J from a dense Jacobian built
+// here, row by row, from the analytic model.
+static void test_streamed_equals_dense(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 2u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *r = starcal_lm_result(&g_lm);
+    assert_non_null(r);
+    const uint32_t n = p.n_params;
+    static double jd[N_OBS][2 + N_GROUPS];
+    for (int i = 0; i < N_OBS; ++i) {
+        const double e = exp(r->x[1] * g_fit.t[i]);
+        for (uint32_t k = 0; k < n; ++k) {
+            jd[i][k] = 0.0;
+        }
+        jd[i][0] = e;
+        jd[i][1] = r->x[0] * g_fit.t[i] * e;
+        jd[i][2 + i / N_PER_GROUP] = 1.0;
+    }
+    double wr2 = 0.0;
+    for (uint32_t a = 0; a < n; ++a) {
+        for (uint32_t b = 0; b < n; ++b) {
+            double s = 0.0;
+            for (int i = 0; i < N_OBS; ++i) {
+                s += jd[i][a] * jd[i][b];
+            }
+            SC_ASSERT_NEAR(r->h[a][b], s, TOL_NORMAL_REL * (fabs(s) + 1.0));
+        }
+    }
+    for (int i = 0; i < N_OBS; ++i) {
+        const double res = r->x[0] * exp(r->x[1] * g_fit.t[i]) + r->x[2 + i / N_PER_GROUP] -
+                           g_fit.y[i];
+        wr2 += res * res;
+    }
+    SC_ASSERT_NEAR(r->final_cost, 0.5 * wr2, TOL_NORMAL_REL * wr2 + 1e-300);
+    SC_ASSERT_NEAR(r->sigma2_hat, wr2 / (double)(N_OBS - (int)n), 1e-12);
+    // Correlation has a unit diagonal and is symmetric.
+    for (uint32_t a = 0; a < n; ++a) {
+        SC_ASSERT_NEAR(r->corr[a][a], 1.0, 1e-12);
+        for (uint32_t b = 0; b < n; ++b) {
+            SC_ASSERT_NEAR(r->corr[a][b], r->corr[b][a], 1e-12);
+        }
+    }
+    assert_true(r->condition_number >= 1.0);
+}
+
+// Eliminating the offsets per group by a Schur complement gives the joint solve's
+// (a, b) and the marginal covariance of (a, b).
+static void test_schur_equals_joint(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.02, 3u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *rj = starcal_lm_result(&g_lm);
+    assert_non_null(rj);
+    static fit_t f2;
+    f2 = g_fit;
+    f2.joint = 0;
+    setup_problem(&p, 0);
+    assert_int_equal(starcal_lm_init(&g_lm2, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm2, eval_fit, &f2), STARCAL_OK);
+    const starcal_lm_result_t *rs = starcal_lm_result(&g_lm2);
+    assert_non_null(rs);
+    for (int k = 0; k < 2; ++k) {
+        SC_ASSERT_NEAR(rs->x[k], rj->x[k], TOL_SCHUR_REL);
+        for (int m = 0; m < 2; ++m) {
+            SC_ASSERT_NEAR(rs->cov[k][m], rj->cov[k][m], TOL_SCHUR_REL * fabs(rj->cov[k][k]));
+        }
+    }
+    SC_ASSERT_NEAR(rs->final_cost, rj->final_cost, TOL_SCHUR_REL * rj->final_cost);
+    SC_ASSERT_NEAR(rs->sigma2_hat, rj->sigma2_hat, TOL_SCHUR_REL * rj->sigma2_hat);
+}
+
+// Fixed parameters stay put; a prior on a linear parameter gives the analytic MAP.
+static void test_fixed_and_prior(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.0, 4u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    p.param[1].x0 = k_b;
+    p.param[1].fixed = 1;
+    for (int g = 0; g < N_GROUPS; ++g) {
+        p.param[2 + g].x0 = k_d[g];
+        p.param[2 + g].fixed = 1;
+    }
+    // Linear in a with data weight sum e_i^2 and a prior N(mu, s): a_MAP is analytic.
+    const double mu = 1.5;
+    const double sig = 0.01;
+    p.param[0].prior_mean = mu;
+    p.param[0].prior_sigma = sig;
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *r = starcal_lm_result(&g_lm);
+    assert_non_null(r);
+    double see = 0.0;
+    for (int i = 0; i < N_OBS; ++i) {
+        const double e = exp(k_b * g_fit.t[i]);
+        see += e * e;
+    }
+    const double a_map = (see * k_a + mu / (sig * sig)) / (see + 1.0 / (sig * sig));
+    SC_ASSERT_NEAR(r->x[0], a_map, TOL_PRIOR);
+    assert_true(r->x[1] == k_b);
+    assert_true(r->cov[1][1] == 0.0);
+    assert_int_equal(r->n_free, 1);
+}
+
+// Gross outliers are rejected and the robust answer is near the clean one.
+static void test_outliers_rejected(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 5u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *clean = starcal_lm_result(&g_lm);
+    assert_non_null(clean);
+    const double a_clean = clean->x[0];
+    const double sa = sqrt(clean->cov[0][0]);
+    make_data(&g_fit, 0.01, 5u, 12);
+    starcal_lm_options_default(&o);
+    assert_int_equal(starcal_lm_init(&g_lm2, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm2, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *rob = starcal_lm_result(&g_lm2);
+    assert_non_null(rob);
+    assert_int_equal(rob->blocks_rejected, 12);
+    SC_ASSERT_NEAR(rob->x[0], a_clean, sa);
+    assert_true(rob->scale > 0.005 && rob->scale < 0.02);
+}
+
+// step() never evaluates more than max_blocks blocks per call and reaches the same
+// answer as solve().
+static uint32_t g_calls;
+static starcal_status_t eval_count(void *user, uint32_t b, const double *x, int want_j,
+                                   starcal_lm_block_t *out)
+{
+    ++g_calls;
+    return eval_fit(user, b, x, want_j, out);
+}
+
+static void test_bounded_step(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 6u, 0);
+    g_fit.joint = 0;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 0);
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    const double a_ref = starcal_lm_result(&g_lm)->x[0];
+    assert_int_equal(starcal_lm_init(&g_lm2, &o, &p), STARCAL_OK);
+    assert_null(starcal_lm_result(&g_lm2));
+    starcal_status_t st = STARCAL_IN_PROGRESS;
+    uint32_t calls = 0;
+    for (int k = 0; k < 100000 && st == STARCAL_IN_PROGRESS; ++k) {
+        g_calls = 0;
+        st = starcal_lm_step(&g_lm2, eval_count, &g_fit, 7u);
+        assert_true(g_calls <= 7u);
+        ++calls;
+    }
+    assert_int_equal(st, STARCAL_OK);
+    assert_true(calls > 10u);
+    SC_ASSERT_NEAR(starcal_lm_result(&g_lm2)->x[0], a_ref, 1e-12);
+    assert_int_equal(starcal_lm_step(&g_lm2, eval_count, &g_fit, 7u), STARCAL_ERR_STATE);
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    assert_int_equal(starcal_lm_init(NULL, NULL, &p), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, NULL), STARCAL_ERR_NULL);
+    p.n_params = 0;
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_ERR_RANGE);
+    setup_problem(&p, 1);
+    p.param[0].x0 = NAN;
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_ERR_NONFINITE);
+    setup_problem(&p, 1);
+    for (uint32_t i = 0; i < p.n_params; ++i) {
+        p.param[i].fixed = 1;
+    }
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_ERR_LM_NO_PARAMS);
+    setup_problem(&p, 1);
+    starcal_lm_options_t o;
+    starcal_lm_options_default(&o);
+    o.max_iterations = 0;
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_ERR_CONFIG);
+    static starcal_lm_t fresh; // zeroed: never initialised
+    assert_int_equal(starcal_lm_step(&fresh, eval_fit, &g_fit, 1u), STARCAL_ERR_NOT_INIT);
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_step(&g_lm, NULL, &g_fit, 1u), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_lm_step(&g_lm, eval_fit, &g_fit, 0u), STARCAL_ERR_RANGE);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_noise_free_joint_recovers_truth),
+        cmocka_unit_test(test_streamed_equals_dense),
+        cmocka_unit_test(test_schur_equals_joint),
+        cmocka_unit_test(test_fixed_and_prior),
+        cmocka_unit_test(test_outliers_rejected),
+        cmocka_unit_test(test_bounded_step),
+        cmocka_unit_test(test_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
