@@ -59,13 +59,13 @@
 #endif
 
 /* ---- calib: calibration engine ----------------------------------------------------- */
-/** Largest number of frames in one calibration (per-frame state: 64 bytes each). */
+/** Largest number of frames in one calibration (per-frame state: 160 bytes each). */
 #ifndef STARCAL_MAX_CALIB_FRAMES
-#define STARCAL_MAX_CALIB_FRAMES 2048
+#define STARCAL_MAX_CALIB_FRAMES 1024
 #endif
 /** Largest number of window segments (each with its own reference attitude). */
 #ifndef STARCAL_MAX_CALIB_SEGMENTS
-#define STARCAL_MAX_CALIB_SEGMENTS 4
+#define STARCAL_MAX_CALIB_SEGMENTS 3
 #endif
 
 #if STARCAL_MAX_CALIB_FRAMES < 4 || STARCAL_MAX_CALIB_FRAMES > 65535

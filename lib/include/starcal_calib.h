@@ -1,0 +1,399 @@
+/**
+ * @file starcal_calib.h
+ * @brief Calibration engine: ACFCM, IAICM, rotation-table and per-frame bundle
+ * adjustment on one camera model and one parameter vector, with covariance, acceptance
+ * gates and the factory / previous / current model store.
+ *
+ * ## Parameter vector (one layout for every method; unused slots are absent)
+ * | slot  | name            | unit  | meaning                                           |
+ * |-------|-----------------|-------|---------------------------------------------------|
+ * | 0..6  | cx cy f_mm q1 q2 p1 p2 | CONVENTIONS §4 | intrinsics                      |
+ * | 7..9  | mount_x..z      | rad   | C_SG = exp([m x]) C_SG,0 (rotation vector in S); lab: C_ST likewise |
+ * | 10..12| bias_x..z      | rad/s | gyro bias b in G (ACFCM)                          |
+ * | 13    | time_offset     | s     | gyro sample at t_s was taken at camera time t_s + dt |
+ * | 14+3s | att<s>_x..z    | rad   | segment s reference attitude C_{S_r I} = exp([a x]) C_{S_r I},0 |
+ * | 14,15 | beta gamma     | rad   | lab only: collimator direction u_L (see below)    |
+ * Per-frame attitudes (bundle adjustment) are local parameters eliminated by a Schur
+ * complement inside the LM; the gyro-noise-aware mode (issue #11) adds per-frame
+ * corrections the same way without changing this layout.
+ *
+ * ## Models
+ * - ACFCM (paper eq. 30, estimated jointly, not by the paper's alternation): star image j
+ *   of frame k in segment s (reference frame r):
+ *   `s_S = C_SG R_k ΔC_G(r→k) exp([A_k b x]) C_SGᵀ C_{S_r I} u_I`, with
+ *   ΔC_G(r→k) = q_{G_k G_0} q_{G_r G_0}*, A_k = ∫ C_{G_r G(t)} dt (trapezoid over frames,
+ *   the first-order effect of a constant bias), and R_k = exp(-[ω_k τ x]) the shift by
+ *   τ = (v - (H-1)/2) row_time_s - time_offset_s at the frame's rate ω_k (in G_k,
+ *   central difference of neighbouring frames). Residual (project(s_S) - measured)/σ_c.
+ * - IAICM (paper §2.3 eqs. 8-17, with distortion): per frame of n stars the 2n-3 cosines
+ *   w_iᵀw_j - v_iᵀv_j of the rigid pair set (0,1), (0,j), (1,j), j >= 2, where w is the
+ *   unprojected measured direction and v the catalogue direction; whitened with the
+ *   Cholesky factor of their covariance propagated from the centroid noise (first
+ *   order, at the current parameters).
+ * - Rotation table (paper §2.2 eqs. 4-7): `s_S = C_ST C_TL(θ1, θ2) u_L(β, γ)` with
+ *   `C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ` (outer axis x of the lab turned by θ1 carries the inner axis
+ *   y turned by θ2; Rx, Ry as CONVENTIONS §2), `u_L = (cos γ sin β, sin γ, cos γ cos β)`
+ *   (β = γ = 0 is the sensor's boresight at zero table angles). The table angles are
+ *   per frame in starcal_calib_data_t.table_rad.
+ * - Bundle adjustment: every frame has its own attitude C_{S_k I} (initialised by the
+ *   q-method from the initial camera), eliminated per frame (variable projection: the
+ *   attitude is refitted by Gauss–Newton for the current intrinsics before each frame's
+ *   rows enter the normal equations).
+ *
+ * ## Covariance
+ * `sigma` = sqrt(diag) of σ̂² (JᵀJ)⁻¹ (priors unscaled), plus for ACFCM the gyro noise
+ * that the model treats as exact (sandwich H⁻¹ M H⁻¹, M from the angle random walk
+ * ARW² Δt per axis per frame interval and, when the bias is not estimated, the bias
+ * prior σ_b² through A_k); `sigma_plain` is the σ without that term.
+ *
+ * ## Gates (starcal_calib_accept installs a model only if none of these flags is set)
+ * not_converged; residual_too_high (an RMS component above residual_factor·σ_c +
+ * residual_floor_px); sigma_too_high:<p> (σ(cx), σ(cy) > sigma_pp_max_px, σ(f) >
+ * sigma_f_max_mm, 1σ distortion displacement at a detector corner > dist_corner_max_px);
+ * outside_limits:<p> (principal point off the detector, f outside f_ratio_limits of the
+ * initial value, distortion at a corner above dist_limit_px); weakly_observable:<p>
+ * (condition number of the scaled normal matrix above cond_max; <p> the parameter with
+ * the largest share of the weakest eigenvector); insufficient_rotation and, when the
+ * mounting is estimated, mounting_unobservable (the second principal extent of the
+ * gyro-measured rotation vectors below min_rotation_rad); no_improvement (per-frame
+ * refit RMS of the new camera not below the installed camera's on the same data).
+ * Non-gating: outliers_rejected:<n>. Correlations are reported and never gate.
+ */
+#ifndef STARCAL_CALIB_H
+#define STARCAL_CALIB_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "starcal_camera.h"
+#include "starcal_config.h"
+#include "starcal_lm.h"
+#include "starcal_status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Number of logical parameter slots (see the table above). */
+#define STARCAL_CALIB_NSLOTS (14 + 3 * STARCAL_MAX_CALIB_SEGMENTS)
+#if STARCAL_CALIB_NSLOTS > 40
+#error "too many calibration segments for the slot table"
+#endif
+
+/** Slot indices. */
+enum {
+    STARCAL_CALIB_SLOT_CX = 0,
+    STARCAL_CALIB_SLOT_CY = 1,
+    STARCAL_CALIB_SLOT_F = 2,
+    STARCAL_CALIB_SLOT_Q1 = 3,
+    STARCAL_CALIB_SLOT_Q2 = 4,
+    STARCAL_CALIB_SLOT_P1 = 5,
+    STARCAL_CALIB_SLOT_P2 = 6,
+    STARCAL_CALIB_SLOT_MOUNT = 7,
+    STARCAL_CALIB_SLOT_BIAS = 10,
+    STARCAL_CALIB_SLOT_TIME = 13,
+    STARCAL_CALIB_SLOT_ATT = 14,
+    STARCAL_CALIB_SLOT_LAB_BETA = 14,
+    STARCAL_CALIB_SLOT_LAB_GAMMA = 15
+};
+
+/** Calibration method. */
+typedef enum starcal_calib_method {
+    STARCAL_CALIB_ACFCM = 0, /**< attitude-correlated frames + gyro, joint LM */
+    STARCAL_CALIB_IAICM = 1, /**< interstar angles, no attitude, no gyro */
+    STARCAL_CALIB_LAB = 2,   /**< rotation table + single collimated star */
+    STARCAL_CALIB_BA = 3     /**< per-frame bundle adjustment, no gyro */
+} starcal_calib_method_t;
+
+/** How the sensor-to-gyro (lab: sensor-to-table) mounting enters. */
+typedef enum starcal_calib_mounting_mode {
+    STARCAL_CALIB_MOUNT_FIXED = 0,    /**< held at q_sg (principal point in the gyro frame) */
+    STARCAL_CALIB_MOUNT_ESTIMATE = 1, /**< free */
+    STARCAL_CALIB_MOUNT_PRIOR = 2     /**< free with prior N(q_sg, mounting_prior_sigma_rad) */
+} starcal_calib_mounting_mode_t;
+
+/** Outcome of the solve (CONVENTIONS §6 `status`). */
+typedef enum starcal_calib_outcome {
+    STARCAL_CALIB_CONVERGED = 0,
+    STARCAL_CALIB_MAX_ITERATIONS = 1,
+    STARCAL_CALIB_DIVERGED = 2,
+    STARCAL_CALIB_FAILED = 3
+} starcal_calib_outcome_t;
+
+/** Flag bits (CONVENTIONS §6 names via starcal_calib_flag_name). */
+enum {
+    STARCAL_CALIB_F_INSUFFICIENT_ROTATION = 1u << 0,
+    STARCAL_CALIB_F_MOUNTING_UNOBSERVABLE = 1u << 1,
+    STARCAL_CALIB_F_WEAKLY_OBSERVABLE = 1u << 2,
+    STARCAL_CALIB_F_NOT_CONVERGED = 1u << 3,
+    STARCAL_CALIB_F_RESIDUAL_TOO_HIGH = 1u << 4,
+    STARCAL_CALIB_F_SIGMA_TOO_HIGH = 1u << 5,
+    STARCAL_CALIB_F_OUTSIDE_LIMITS = 1u << 6,
+    STARCAL_CALIB_F_NO_IMPROVEMENT = 1u << 7,
+    STARCAL_CALIB_F_OUTLIERS_REJECTED = 1u << 8, /**< informational, does not gate */
+    STARCAL_CALIB_F_GYRO_COV_EXCLUDED = 1u << 9  /**< informational: σ treats gyro as exact */
+};
+/** Flags that gate acceptance. */
+#define STARCAL_CALIB_GATING_FLAGS 0xFFu
+/** Number of flag bits. */
+#define STARCAL_CALIB_NFLAGS 10
+
+/** Pseudo-slot for the distortion group in sigma_too_high / outside_limits details. */
+#define STARCAL_CALIB_DETAIL_DISTORTION 31u
+
+/** One frame of input (48 bytes). */
+typedef struct starcal_calib_frame {
+    int64_t t_us;         /**< mid-exposure time [us], increasing */
+    double q_gk_g0[4];    /**< q_{G_k G_0} = ΔC_G(0→k), unit (ignored by IAICM/BA/lab) */
+    uint32_t first_obs;   /**< index of the frame's first star image in obs[] */
+    uint16_t n_obs;       /**< its number of star images (contiguous) */
+    uint8_t segment;      /**< ACFCM reference-attitude segment, 0..n_segments-1 */
+    uint8_t reserved;     /**< 0 */
+} starcal_calib_frame_t;
+
+/** One star image (12 bytes, the window's layout). */
+typedef struct starcal_calib_obs {
+    float u_px;     /**< column [px] */
+    float v_px;     /**< row [px] */
+    uint16_t star;  /**< catalogue index into the star directions (lab: ignored) */
+    uint16_t frame; /**< frame index */
+} starcal_calib_obs_t;
+
+/** Star direction callback: write u_I (ICRS unit vector) of catalogue index `star`. */
+typedef starcal_status_t (*starcal_calib_star_fn)(void *user, uint16_t star, double u_i[3]);
+
+/** Input views; all arrays are read in place and must stay valid until the solve ends. */
+typedef struct starcal_calib_data {
+    const starcal_calib_frame_t *frames; /**< n_frames frames, sorted by time */
+    uint32_t n_frames;                   /**< 2..STARCAL_MAX_CALIB_FRAMES (lab: >= 8) */
+    const starcal_calib_obs_t *obs;      /**< n_obs star images grouped by frame */
+    uint32_t n_obs;                      /**< 1..STARCAL_MAX_LM_BLOCKS */
+    const double (*u_i)[3];              /**< star directions by catalogue index, or NULL */
+    uint32_t n_stars;                    /**< entries in u_i */
+    starcal_calib_star_fn star_fn;       /**< used when u_i is NULL */
+    void *star_user;                     /**< passed to star_fn */
+    const double (*table_rad)[2];        /**< lab: (θ1, θ2) per frame [rad]; else NULL */
+    uint32_t n_segments;                 /**< ACFCM segments 1..STARCAL_MAX_CALIB_SEGMENTS */
+} starcal_calib_data_t;
+
+/** An installable model: camera + mounting. */
+typedef struct starcal_calib_model {
+    starcal_camera_t camera; /**< detector geometry + intrinsics */
+    double q_sg[4];          /**< mounting q_SG (lab: q_ST) */
+} starcal_calib_model_t;
+
+/** Configuration of one calibration run; starcal_calib_config_default() fills defaults. */
+typedef struct starcal_calib_config {
+    starcal_calib_method_t method;          /**< default ACFCM */
+    starcal_calib_mounting_mode_t mounting_mode; /**< default ESTIMATE */
+    double mounting_prior_sigma_rad;        /**< PRIOR mode, per axis, > 0; default 10" */
+    uint8_t use_initial;                    /**< 1: start from `initial`, else the installed model */
+    starcal_calib_model_t initial;          /**< initial camera and mounting when use_initial */
+    uint8_t fix_intrinsic[7];               /**< 1: hold that intrinsic; default all 0 */
+    double centroid_sigma_px;               /**< σ_c, (0, 10]; default 0.1 */
+    double row_time_s;                      /**< rolling-shutter row time, >= 0; default 0 */
+    uint8_t estimate_bias;                  /**< ACFCM: estimate the gyro bias; default 0 */
+    double gyro_bias_sigma_rad_s;           /**< bias prior σ per axis, >= 0 (0.01°/h default) */
+    double gyro_arw_rad_rts;                /**< ARW [rad/sqrt(s)], >= 0 (0.003°/sqrt(h)) */
+    uint8_t estimate_time_offset;           /**< ACFCM: estimate the time offset; default 0 */
+    double time_offset_s;                   /**< initial/fixed time offset [s]; default 0 */
+    double time_offset_sigma_s;             /**< its prior σ (0 = none); default 0 */
+    uint8_t gyro_cov;                       /**< ACFCM: add gyro noise to σ; default 1 */
+    starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
+    /* gates */
+    double residual_factor;                 /**< default 2.0 */
+    double residual_floor_px;               /**< default 0.02 */
+    double sigma_pp_max_px;                 /**< default 3 */
+    double sigma_f_max_mm;                  /**< default 0.01 */
+    double dist_corner_max_px;              /**< default 1 */
+    double f_ratio_limits[2];               /**< default {0.9, 1.1} of the initial f */
+    double dist_limit_px;                   /**< default 100 */
+    double cond_max;                        /**< default 1e14 (see RESULTS.md for values met) */
+    double min_rotation_rad;                /**< default 10° */
+} starcal_calib_config_t;
+
+/** Result: everything CONVENTIONS §6's report needs. */
+typedef struct starcal_calib_result {
+    starcal_calib_method_t method;
+    starcal_calib_mounting_mode_t mounting_mode;
+    starcal_calib_outcome_t status;
+    starcal_lm_stop_t lm_stop;
+    starcal_camera_t camera;            /**< calibrated camera */
+    double sigma[7];                    /**< 1σ of (cx, cy, f, q1, q2, p1, p2), incl. gyro noise */
+    double sigma_plain[7];              /**< 1σ without the gyro-noise term */
+    double q_sg[4];                     /**< mounting (input value when fixed) */
+    double mounting_sigma_rad[3];       /**< 1σ of the rotation-vector error in S; 0 if fixed */
+    double gyro_bias_rad_s[3];          /**< estimated (or 0) */
+    double gyro_bias_sigma_rad_s[3];
+    double time_offset_s, time_offset_sigma_s;
+    double q_si_ref[STARCAL_MAX_CALIB_SEGMENTS][4]; /**< ACFCM reference attitudes */
+    double lab_beta_gamma_rad[2];       /**< lab collimator direction */
+    double residual_rms_px[2];          /**< [u, v] RMS of the used star images (IAICM: refit) */
+    double refit_rms_px;                /**< per-frame attitude refit RMS, new camera */
+    double refit_rms_installed_px;      /**< same with the installed camera */
+    uint32_t stars_used, frames_used, iterations;
+    uint32_t outliers_rejected;
+    double condition_number;
+    double rotation_extent_rad[3];      /**< principal extents of the gyro rotation (desc.) */
+    uint32_t flags;                     /**< STARCAL_CALIB_F_* */
+    uint32_t sigma_too_high_mask;       /**< bit = slot (bit 31 = distortion) */
+    uint32_t outside_limits_mask;       /**< bit = slot (bit 31 = distortion) */
+    uint32_t weak_slot;                 /**< weakly_observable detail */
+    uint8_t accepted;                   /**< 1 exactly when no gating flag is set */
+    uint8_t gyro_cov_included;          /**< 1 when sigma includes the gyro-noise term */
+    uint32_t n_est;                     /**< estimated parameters */
+    uint8_t est_slot[STARCAL_MAX_LM_PARAMS];     /**< slot of each estimated parameter */
+    double correlation[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /**< in est_slot order */
+    double dist_corner_sigma_px;        /**< 1σ distortion displacement at the worst corner */
+} starcal_calib_result_t;
+
+/** Context (caller-owned; large: keep it static). Fields are private. */
+typedef struct starcal_calib {
+    uint32_t magic;
+    uint32_t state;
+    uint32_t phase;
+    starcal_calib_model_t factory, previous, installed;
+    uint8_t has_previous;
+    starcal_calib_config_t cfg;
+    starcal_calib_data_t data;
+    starcal_calib_model_t init_model;
+    int32_t slot_to_lm[STARCAL_CALIB_NSLOTS];
+    uint8_t lm_to_slot[STARCAL_MAX_LM_PARAMS];
+    uint32_t n_lm;
+    double q_si_ref0[STARCAL_MAX_CALIB_SEGMENTS][4];
+    double q_sg0[4];
+    uint32_t seg_ref[STARCAL_MAX_CALIB_SEGMENTS];
+    uint32_t cursor, cursor2;
+    int32_t last_frame;
+    uint32_t last_block;
+    double x_cur[STARCAL_MAX_LM_PARAMS];
+    double q_si[STARCAL_MAX_CALIB_FRAMES][4];   /* per-frame attitude (BA / refit) */
+    double q_si_inst[STARCAL_MAX_CALIB_FRAMES][4];
+    double a_k[STARCAL_MAX_CALIB_FRAMES][3][3]; /* bias integral A_k per frame */
+    double w_k[STARCAL_MAX_CALIB_FRAMES][3];    /* frame rate in G_k [rad/s] */
+    double post[64];
+    double gyro_b[STARCAL_MAX_LM_PARAMS][3];    /* B_k of the current frame */
+    double gyro_p[STARCAL_MAX_LM_PARAMS][3];    /* prefix sum P_{k-1} */
+    double gyro_q[STARCAL_MAX_LM_PARAMS][3];    /* sum P dt */
+    double gyro_r[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /* sum P P^T dt */
+    double gyro_d[STARCAL_MAX_LM_PARAMS][3];    /* sum B_k A_k */
+    double gyro_sdt;
+    double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
+    double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
+    starcal_lm_t lm;
+    starcal_calib_result_t res;
+} starcal_calib_t;
+
+/** Fill `cfg` with the documented defaults. */
+void starcal_calib_config_default(starcal_calib_config_t *cfg);
+
+/**
+ * @brief Initialise the engine with the factory model, which also becomes the installed
+ * model. Cannot half-succeed.
+ * @param c context, non-NULL. @param factory valid camera (starcal_camera_params_check)
+ * and unit q_sg.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NONFINITE, STARCAL_ERR_CAMERA_PARAMS,
+ *         STARCAL_ERR_RANGE (q_sg not unit to 1e-6).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_init(starcal_calib_t *c,
+                                               const starcal_calib_model_t *factory);
+
+/**
+ * @brief Start a calibration run (state IDLE or DONE → RUNNING). Validates the
+ * configuration and the data views (sizes, indices, contiguity) but does no O(n) work
+ * beyond the frame table.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE (a run is
+ *         in progress), STARCAL_ERR_CONFIG, STARCAL_ERR_RANGE (bad index/size),
+ *         STARCAL_ERR_CAPACITY (more frames/parameters than the capacities).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_start(starcal_calib_t *c,
+                                                const starcal_calib_config_t *cfg,
+                                                const starcal_calib_data_t *data);
+
+/**
+ * @brief Advance the run by at most `max_obs` star-image evaluations.
+ * @return STARCAL_IN_PROGRESS, STARCAL_OK (run finished, result ready — its status may
+ *         still be max_iterations/diverged/failed), STARCAL_ERR_NULL, STARCAL_ERR_RANGE
+ *         (max_obs 0), STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE (no run in progress), or
+ *         a star-callback error (run then finished with status failed).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs);
+
+/** @brief Abort a run in progress (RUNNING → IDLE). @return OK, NULL, NOT_INIT, STATE. */
+STARCAL_WUR starcal_status_t starcal_calib_abort(starcal_calib_t *c);
+
+/**
+ * @brief The finished run's result.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_CALIB_NOT_READY.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_result(const starcal_calib_t *c,
+                                                 starcal_calib_result_t *out);
+
+/**
+ * @brief Install the finished run's camera and mounting if no gating flag is set; the
+ * installed model becomes the previous one. A result can be accepted once.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT,
+ *         STARCAL_ERR_CALIB_NOT_READY (no finished, unconsumed result),
+ *         STARCAL_ERR_CALIB_REJECTED (a gate failed; installed model unchanged).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_accept(starcal_calib_t *c);
+
+/** Which stored model to restore. */
+typedef enum starcal_calib_restore_which {
+    STARCAL_CALIB_RESTORE_FACTORY = 0,
+    STARCAL_CALIB_RESTORE_PREVIOUS = 1
+} starcal_calib_restore_which_t;
+
+/**
+ * @brief Re-install the factory or the previously accepted model (not while RUNNING).
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE,
+ *         STARCAL_ERR_RANGE (unknown which), STARCAL_ERR_CALIB_NOT_READY (no previous).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_restore(starcal_calib_t *c,
+                                                  starcal_calib_restore_which_t which);
+
+/** @brief Copy the installed model. @return STARCAL_OK, NULL, NOT_INIT. */
+STARCAL_WUR starcal_status_t starcal_calib_installed(const starcal_calib_t *c,
+                                                    starcal_calib_model_t *out);
+
+/** Size in bytes of the serialised model blob. */
+#define STARCAL_CALIB_BLOB_SIZE 124u
+
+/**
+ * @brief Serialise the installed model: magic "SCAL", version 1, W, H, pitch, the 7
+ * intrinsics, q_SG (little-endian IEEE doubles), CRC-32 (IEEE 802.3) of the preceding
+ * bytes.
+ * @param buf output of at least STARCAL_CALIB_BLOB_SIZE bytes. @param cap its size.
+ * @param len output: bytes written.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_CAPACITY.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_save(const starcal_calib_t *c, uint8_t *buf,
+                                               size_t cap, size_t *len);
+
+/**
+ * @brief Restore an installed model from a blob (not while RUNNING). On any error the
+ * installed model is unchanged (the caller's fallback is the factory model already in
+ * place after init).
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE,
+ *         STARCAL_ERR_CALIB_BLOB (wrong size, magic, version, CRC, or invalid content).
+ */
+STARCAL_WUR starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf,
+                                               size_t len);
+
+/** @return the CONVENTIONS §6 name of flag bit `bit` ("insufficient_rotation", ...), or "". */
+const char *starcal_calib_flag_name(uint32_t bit);
+/** @return a one-line reason in words for a gating flag bit, or "". */
+const char *starcal_calib_flag_reason(uint32_t bit);
+/** @return the name of a parameter slot for a method ("cx", "f_mm", "mount_x", "att0_y",
+ * lab "beta"/"gamma", STARCAL_CALIB_DETAIL_DISTORTION "distortion"), or "". */
+const char *starcal_calib_slot_name(starcal_calib_method_t method, uint32_t slot);
+/** @return the report name of a method ("acfcm", "iaicm", "lab", "ba"). */
+const char *starcal_calib_method_name(starcal_calib_method_t m);
+/** @return "fixed", "estimate" or "prior". */
+const char *starcal_calib_mounting_mode_name(starcal_calib_mounting_mode_t m);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* STARCAL_CALIB_H */
