@@ -29,4 +29,8 @@ set_target_properties(starcal_cli PROPERTIES OUTPUT_NAME starcal
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_link_libraries(starcal_cli PRIVATE starcal_host)
 starcal_host_warnings(starcal_cli)
+# `starcal identify` builds or finds its catalogue through the catalogue's host library.
+if(TARGET starcal_catgen)
+  target_link_libraries(starcal_cli PRIVATE starcal_catgen)
+endif()
 install(TARGETS starcal_cli RUNTIME DESTINATION bin)

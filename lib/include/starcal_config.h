@@ -45,7 +45,7 @@
 #endif
 /** Candidate star triangles kept per spot triangle. */
 #ifndef STARCAL_MAX_IDENTIFY_CANDIDATES
-#define STARCAL_MAX_IDENTIFY_CANDIDATES 128
+#define STARCAL_MAX_IDENTIFY_CANDIDATES 1024
 #endif
 
 #if STARCAL_MAX_IDENTIFY_SPOTS < 3 || STARCAL_MAX_IDENTIFY_SPOTS > 1024

@@ -51,6 +51,7 @@
 
 #include "starcal_attitude.h"
 #include "starcal_camera.h"
+#include "starcal_catalog.h"
 #include "starcal_config.h"
 #include "starcal_status.h"
 #include "starcal_types.h"
@@ -58,6 +59,11 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** Number of triangles of STARCAL_MAX_IDENTIFY_LIS_SPOTS spots. */
+#define STARCAL_IDENTIFY_MAX_TRIANGLES                                                      \
+    (STARCAL_MAX_IDENTIFY_LIS_SPOTS * (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 1) *                \
+     (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 2) / 6)
 
 /** Catalogue index meaning "this spot is not identified". */
 #define STARCAL_IDENTIFY_NONE 0xFFFFu
@@ -121,9 +127,9 @@ typedef struct starcal_identify_config {
                                     default 220 (every triangle of 12 spots) */
     uint32_t max_candidates_per_triangle; /**< star triangles verified per spot triangle
                                     (more: the triangle is skipped as too ambiguous),
-                                    [1, STARCAL_MAX_IDENTIFY_CANDIDATES]; default 64 */
+                                    [1, STARCAL_MAX_IDENTIFY_CANDIDATES]; default 512 */
     uint32_t max_candidates;   /**< star triangles verified per call in all, >= 1;
-                                    default 2000 */
+                                    default 20000 */
 } starcal_identify_config_t;
 
 /** How a result was obtained. */
@@ -184,8 +190,11 @@ typedef struct starcal_identify {
     double ifov_rad;       /**< mean angular size of a pixel [rad] */
     double r_max_px;       /**< principal point to the farthest corner [px] */
     double field_radius_rad; /**< cone radius covering the detector with margins [rad] */
-    double eps_abs_rad;    /**< pair-angle tolerance, absolute part [rad] */
-    double eps_rel;        /**< pair-angle tolerance, part proportional to the angle */
+    double eps_noise_rad;  /**< pair-angle tolerance: centroid noise [rad] */
+    double eps_dist_cap_rad; /**< ... distortion difference, largest [rad] */
+    double eps_dist_rel;   /**< ... distortion difference per radian of separation */
+    double eps_rel;        /**< ... focal length and principal point, per radian */
+    double eps_abs_rad;    /**< eps_noise_rad + eps_dist_cap_rad [rad] */
     double gate_loose_px;  /**< prediction error bound after a triangle attitude [px] */
     double gate_mid_px;    /**< after fitting attitude and focal length [px] */
     double sigma_eff_px;   /**< per-axis residual sigma after the full fit [px] */
@@ -204,11 +213,25 @@ typedef struct starcal_identify {
     uint16_t next[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: next entry */
     uint16_t partner[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: partner star */
     uint16_t cand[STARCAL_MAX_IDENTIFY_CANDIDATES][3]; /**< candidate star triangles */
+    uint8_t tri[STARCAL_IDENTIFY_MAX_TRIANGLES][3]; /**< spot triangles, best first */
+    double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
 } starcal_identify_t;
+
+/**
+ * @brief Make a catalogue view for identification from an initialised catalogue
+ * (star -> starcal_catalog_unit, pairs -> starcal_catalog_pairs, cone ->
+ * starcal_catalog_cone; max_pair_rad = the blob's maximum pair angle).
+ * @param sky output, non-NULL.
+ * @param cat initialised catalogue, non-NULL; must outlive every context using sky.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT (cat not initialised);
+ *         STARCAL_ERR_CAPACITY (more stars than STARCAL_MAX_IDENTIFY_STARS).
+ */
+STARCAL_WUR starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
+                                                              const starcal_catalog_t *cat);
 
 /**
  * @brief Fill a configuration with the documented defaults for a camera.

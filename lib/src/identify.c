@@ -59,8 +59,72 @@ starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
     cfg->min_match_fraction = 0.3;
     cfg->max_lis_spots = 12;
     cfg->max_triangles = 220;
-    cfg->max_candidates_per_triangle = 64;
-    cfg->max_candidates = 2000;
+    cfg->max_candidates_per_triangle = 512;
+    cfg->max_candidates = 20000;
+    return STARCAL_OK;
+}
+
+// ---- catalogue adapter -------------------------------------------------------------------
+
+static starcal_status_t cat_star(const void *user, uint16_t idx, double u_i[3])
+{
+    return starcal_catalog_unit((const starcal_catalog_t *)user, idx, u_i);
+}
+
+static starcal_status_t cat_pairs(const void *user, double lo_rad, double hi_rad,
+                                  starcal_identify_pair_t *out, size_t cap, size_t *n)
+{
+    const starcal_catalog_t *cat = (const starcal_catalog_t *)user;
+    uint32_t first = 0;
+    uint32_t count = 0;
+    const starcal_status_t st = starcal_catalog_pair_range(cat, lo_rad, hi_rad, &first, &count);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    const size_t m = (count < cap) ? count : cap;
+    for (size_t i = 0; i < m; ++i) {
+        starcal_catalog_pair_t p;
+        const starcal_status_t sp = starcal_catalog_pair(cat, first + (uint32_t)i, &p, NULL);
+        if (sp != STARCAL_OK) {
+            return sp;
+        }
+        out[i].a = p.a;
+        out[i].b = p.b;
+    }
+    *n = m;
+    return (count > cap) ? STARCAL_ERR_CAPACITY : STARCAL_OK;
+}
+
+static starcal_status_t cat_cone(const void *user, const double dir_i[3], double radius_rad,
+                                 uint16_t *out, size_t cap, size_t *n)
+{
+    size_t found = 0;
+    const starcal_status_t st =
+        starcal_catalog_cone((const starcal_catalog_t *)user, dir_i, radius_rad, out, cap, &found);
+    *n = (found < cap) ? found : cap;
+    return st;
+}
+
+starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
+                                                   const starcal_catalog_t *cat)
+{
+    if (sky == NULL || cat == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    starcal_catalog_info_t info;
+    const starcal_status_t st = starcal_catalog_info(cat, &info);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (info.star_count > STARCAL_MAX_IDENTIFY_STARS) {
+        return STARCAL_ERR_CAPACITY;
+    }
+    sky->user = cat;
+    sky->n_stars = info.star_count;
+    sky->max_pair_rad = info.max_pair_angle_rad;
+    sky->star = cat_star;
+    sky->pairs = cat_pairs;
+    sky->cone = cat_cone;
     return STARCAL_OK;
 }
 
@@ -125,12 +189,18 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     // the distortion and a loose gate's worth of margin.
     ctx->field_radius_rad = atan(r_max / f_px) * (1.0 + cfg->focal_tol_rel) +
                             (cfg->pp_tol_px + d + 8.0) / f_px;
-    // Pair angle: a distortion difference of up to 2 d between two stars plus 3-sigma
-    // noise of the difference of two centroids, absolutely; the focal length error and the
-    // principal point error (d theta / theta = dc r / f^2 for the gnomonic projection)
-    // scale with the angle.
-    ctx->eps_abs_rad = (2.0 * d + 3.0 * SQRT2 * sig) / f_px;
+    // Pair angle tolerance eps(theta) = eps_noise + min(eps_dist_cap, eps_dist_rel theta)
+    // + eps_rel theta: 3-sigma noise of the difference of two centroids; the distortion
+    // difference of two stars, at most twice the corner value and at most its largest
+    // gradient (5 d / r_max for the quintic term of the model, 3 d / r_max for the cubic
+    // and tangential ones) times their separation; the focal length error and the
+    // principal point error (d theta / theta = dc r / f^2 for the gnomonic projection),
+    // which scale with the angle.
+    ctx->eps_noise_rad = 3.0 * SQRT2 * sig / f_px;
+    ctx->eps_dist_cap_rad = 2.0 * d / f_px;
+    ctx->eps_dist_rel = 5.0 * d / r_max;
     ctx->eps_rel = cfg->focal_tol_rel + cfg->pp_tol_px * r_max / (f_px * f_px);
+    ctx->eps_abs_rad = ctx->eps_noise_rad + ctx->eps_dist_cap_rad;
     // Prediction error with an attitude from three stars (base part; the part growing
     // with the distance from the triangle is added per star), and after a fit of
     // attitude, focal length and principal point (distortion not yet fitted).
@@ -621,7 +691,9 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     memcpy(ctx->fit_q_si, q_si, sizeof ctx->fit_q_si);
     predict_field(ctx, gate0);
     uint32_t n = match_field(ctx, gate0, grow, cu, cv, amb0);
-    if (n < 3) {
+    // A hypothesis must explain at least two spots beyond the three it was built from
+    // (or five in tracking) before the costlier fits run.
+    if (n < 5) {
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
@@ -743,37 +815,23 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
 
 // ---- lost in space ----------------------------------------------------------------------
 
+// Pair angle tolerance eps(theta) (derivation in starcal_identify_init).
+static double eps_of(const starcal_identify_t *ctx, double theta)
+{
+    const double dist = ctx->eps_dist_rel * theta;
+    return ctx->eps_noise_rad + ((dist < ctx->eps_dist_cap_rad) ? dist : ctx->eps_dist_cap_rad) +
+           ctx->eps_rel * theta;
+}
+
 static double lo_of(const starcal_identify_t *ctx, double theta)
 {
-    const double lo = theta * (1.0 - ctx->eps_rel) - ctx->eps_abs_rad;
+    const double lo = theta - eps_of(ctx, theta);
     return (lo > 0.0) ? lo : 0.0;
 }
 
 static double hi_of(const starcal_identify_t *ctx, double theta)
 {
-    return theta * (1.0 + ctx->eps_rel) + ctx->eps_abs_rad;
-}
-
-// Pyramid order (Mortari et al. 2004): the n-th triple (i, i+dj, i+dj+dk) of spots
-// 0..m-1 visits widely spread triples first, so one false or missing bright spot does not
-// stall the search on triangles that all contain it.
-static int triple_at(uint32_t m, uint32_t t, uint32_t tri[3])
-{
-    uint32_t c = 0;
-    for (uint32_t dj = 1; dj + 1 < m; ++dj) {
-        for (uint32_t dk = 1; dj + dk < m; ++dk) {
-            for (uint32_t i = 0; i + dj + dk < m; ++i) {
-                if (c == t) {
-                    tri[0] = i;
-                    tri[1] = i + dj;
-                    tri[2] = i + dj + dk;
-                    return 1;
-                }
-                ++c;
-            }
-        }
-    }
-    return 0;
+    return theta + eps_of(ctx, theta);
 }
 
 static double triple_product(const double a[3], const double b[3], const double c[3])
@@ -781,6 +839,66 @@ static double triple_product(const double a[3], const double b[3], const double 
     double bc[3];
     starcal_v3_cross(b, c, bc);
     return starcal_v3_dot(a, bc);
+}
+
+// Expected number of random star triangles that match spot triangle (i, j, k) for a
+// catalogue of N uniformly spread stars. With the pivot between sides a and b and the
+// third side c: the pairs in the a window number N^2/2 p_a (p = (cos lo - cos hi)/2,
+// the probability of a random pair angle falling in [lo, hi]), a star has N p_b partners
+// in the b window, and a partner at a uniformly random position angle phi closes the third
+// side within eps_c with probability eps_c c / (pi a b sin phi) (from c dc = a b sin phi
+// dphi, one of the two solutions kept by the handedness); a b sin phi is the triple
+// product. E = N^3 p_a p_b eps_c c / (pi |tp|). Skinny triangles (small |tp|) are
+// therefore the least distinctive. Only the order and the skip test use E.
+static double triangle_expect(const starcal_identify_t *ctx, const double *si,
+                              const double *sj, const double *sk)
+{
+    const double n = (double)ctx->sky.n_stars;
+    const double side[3] = {starcal_v3_angle(sj, sk), starcal_v3_angle(si, sk),
+                            starcal_v3_angle(si, sj)};
+    int longest = 0;
+    for (int i = 1; i < 3; ++i) {
+        if (side[i] > side[longest]) {
+            longest = i;
+        }
+    }
+    const double a = side[(longest + 1) % 3];
+    const double b = side[(longest + 2) % 3];
+    const double c = side[longest];
+    const double pa = 0.5 * (cos(lo_of(ctx, a)) - cos(hi_of(ctx, a)));
+    const double pb = 0.5 * (cos(lo_of(ctx, b)) - cos(hi_of(ctx, b)));
+    const double tp = fabs(triple_product(si, sj, sk));
+    const double pc = eps_of(ctx, c) * c / (STARCAL_PI * ((tp > 1e-12) ? tp : 1e-12));
+    return n * n * n * pa * pb * ((pc < 1.0) ? pc : 1.0);
+}
+
+// All triangles of the m brightest spots, most distinctive first (insertion sort of at
+// most C(STARCAL_MAX_IDENTIFY_LIS_SPOTS, 3) entries). Returns the count.
+static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < m; ++i) {
+        for (uint32_t j = i + 1; j < m; ++j) {
+            for (uint32_t k = j + 1; k < m; ++k) {
+                const double *si = ctx->spots[ctx->order[i]].s_s;
+                const double *sj = ctx->spots[ctx->order[j]].s_s;
+                const double *sk = ctx->spots[ctx->order[k]].s_s;
+                const double e = triangle_expect(ctx, si, sj, sk);
+                uint32_t p = n;
+                while (p > 0 && ctx->tri_expect[p - 1] > e) {
+                    ctx->tri_expect[p] = ctx->tri_expect[p - 1];
+                    memcpy(ctx->tri[p], ctx->tri[p - 1], sizeof ctx->tri[p]);
+                    --p;
+                }
+                ctx->tri_expect[p] = e;
+                ctx->tri[p][0] = (uint8_t)i;
+                ctx->tri[p][1] = (uint8_t)j;
+                ctx->tri[p][2] = (uint8_t)k;
+                ++n;
+            }
+        }
+    }
+    return n;
 }
 
 // Candidate star triangles for spot triangle (P, A, B) with P the vertex between the two
@@ -793,16 +911,18 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     const double t_pa = starcal_v3_angle(sp, sa);
     const double t_pb = starcal_v3_angle(sp, sb);
     const double t_ab = starcal_v3_angle(sa, sb);
-    if (hi_of(ctx, t_ab) > ctx->sky.max_pair_rad || t_pa < 3.0 * ctx->eps_abs_rad ||
-        t_pb < 3.0 * ctx->eps_abs_rad) {
+    if (hi_of(ctx, t_ab) > ctx->sky.max_pair_rad || t_pa <= 2.0 * eps_of(ctx, t_pa) ||
+        t_pb <= 2.0 * eps_of(ctx, t_pb)) {
         return -1;
     }
-    // Handedness is only usable when the triple product is well above its uncertainty
-    // (each vertex uncertain by about the largest side tolerance); otherwise the triangle
-    // is nearly degenerate and not distinctive.
+    // Handedness is only usable when the triple product (twice the triangle's area for
+    // small triangles) cannot change sign within the tolerances: each vertex may move by
+    // eps_abs/2, which changes the triple product by at most eps_abs/2 times the
+    // perimeter; a scale error changes it by a factor only. Nearly collinear triangles
+    // are not distinctive and are skipped.
     const double tp = triple_product(sp, sa, sb);
-    const double tp_err = (t_pa + t_pb + t_ab) * (hi_of(ctx, t_ab) - t_ab);
-    if (fabs(tp) < 3.0 * tp_err) {
+    const double tp_err = 0.5 * eps_of(ctx, t_ab) * (t_pa + t_pb + t_ab);
+    if (fabs(tp) * (1.0 - 2.0 * ctx->eps_rel) < 2.0 * tp_err) {
         return -1;
     }
     size_t n1 = 0;
@@ -934,11 +1054,9 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
         return STARCAL_OK;
     }
     uint32_t total = 0;
-    for (uint32_t t = 0; t < ctx->cfg.max_triangles; ++t) {
-        uint32_t tri[3];
-        if (!triple_at(m, t, tri)) {
-            break;
-        }
+    const uint32_t n_tri = rank_triangles(ctx, m);
+    for (uint32_t t = 0; t < ctx->cfg.max_triangles && t < n_tri; ++t) {
+        const uint32_t tri[3] = {ctx->tri[t][0], ctx->tri[t][1], ctx->tri[t][2]};
         res->n_triangles++;
         const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
                                                   &ctx->spots[ctx->order[tri[1]]],
