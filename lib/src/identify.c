@@ -137,10 +137,13 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
                                        const starcal_identify_config_t *cfg,
                                        const starcal_identify_sky_t *sky)
 {
-    if (ctx == NULL || cfg == NULL || sky == NULL) {
+    if (ctx == NULL) {
         return STARCAL_ERR_NULL;
     }
     ctx->magic = 0;
+    if (cfg == NULL || sky == NULL) {
+        return STARCAL_ERR_NULL;
+    }
     if (sky->star == NULL || sky->pairs == NULL || sky->cone == NULL) {
         return STARCAL_ERR_NULL;
     }

@@ -1,0 +1,658 @@
+// Unit tests of lib/identify on a synthetic sky built here: lost-in-space under the
+// uncalibrated optics the issue names (focal length +1 %, principal point 20 px off,
+// about 5 px of distortion at the corners, 0.3 px noise, 5 false spots, 30 % missed),
+// tracking from a predicted attitude, fallback, ambiguity, and every bad input's status.
+// Firmware-clean: no files, no malloc, big data in static storage.
+#include "sc_test.h"
+
+#include <string.h>
+
+#include "starcal_attitude.h"
+#include "starcal_camera.h"
+#include "starcal_identify.h"
+#include "starcal_math.h"
+
+#define PI_ STARCAL_PI
+#define DEG (PI_ / 180.0)
+#define ARCMIN (PI_ / 10800.0)
+
+// Sky: stars uniform in a cap around +Z_I at the density of the real Hp <= 6 sky
+// (4500 stars / 41253 deg^2), boresights well inside the cap.
+#define SKY_CAP_RAD (40.0 * DEG)
+#define SKY_STARS 560
+#define SKY_MAX_PAIR_RAD (14.7 * DEG)
+#define SKY_MAX_PAIRS 40000
+#define BORESIGHT_MAX_RAD (26.0 * DEG)
+
+#define N_LIS_FRAMES 30
+#define N_TRACK_FRAMES 12
+#define MIN_TRUE_FOR_RATE 8      // frames with this many detected stars must be solved...
+#define MIN_LIS_RATE 0.9         // ...at least this often
+#define TOL_ATT_FLOOR_RAD ARCMIN // attitude vs the correct-identification attitude
+#define NOISE_PX 0.3
+#define N_FALSE 5
+#define P_MISS 0.3
+
+typedef struct {
+    double u[SKY_STARS][3];
+    float mag[SKY_STARS];
+    uint32_t n;
+    starcal_identify_pair_t pair[SKY_MAX_PAIRS];
+    double pair_cos[SKY_MAX_PAIRS];
+    uint32_t n_pairs;
+} sky_t;
+
+static sky_t g_sky;
+static starcal_identify_t g_ctx;
+static starcal_identify_result_t g_res;
+
+static double gauss(sc_rng_t *r)
+{
+    const double u1 = 1.0 - sc_rng_uniform(r);
+    const double u2 = sc_rng_uniform(r);
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * PI_ * u2);
+}
+
+static void random_cap(sc_rng_t *r, double cap, double u[3])
+{
+    const double cmin = cos(cap);
+    const double c = cmin + (1.0 - cmin) * sc_rng_uniform(r);
+    const double s = sqrt(1.0 - c * c);
+    const double phi = 2.0 * PI_ * sc_rng_uniform(r);
+    u[0] = s * cos(phi);
+    u[1] = s * sin(phi);
+    u[2] = c;
+}
+
+// ---- the synthetic catalogue's three queries --------------------------------------------
+
+static starcal_status_t sky_star(const void *user, uint16_t idx, double u_i[3])
+{
+    const sky_t *s = (const sky_t *)user;
+    if (idx >= s->n) {
+        return STARCAL_ERR_RANGE;
+    }
+    memcpy(u_i, s->u[idx], sizeof s->u[idx]);
+    return STARCAL_OK;
+}
+
+// First pair index whose cos is below c (strict) or, with strict = 0, at most c; pairs are
+// sorted by cos descending (angle ascending).
+static uint32_t first_index(const sky_t *s, double c, int strict)
+{
+    uint32_t lo = 0;
+    uint32_t hi = s->n_pairs;
+    while (lo < hi) {
+        const uint32_t mid = (lo + hi) / 2;
+        const int before = strict ? (s->pair_cos[mid] >= c) : (s->pair_cos[mid] > c);
+        if (before) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+// Pairs with cos(hi) <= cos(angle) <= cos(lo).
+static starcal_status_t sky_pairs(const void *user, double lo_rad, double hi_rad,
+                                  starcal_identify_pair_t *out, size_t cap, size_t *n)
+{
+    const sky_t *s = (const sky_t *)user;
+    const uint32_t start = first_index(s, cos(lo_rad), 0);
+    const uint32_t end = first_index(s, cos(hi_rad), 1);
+    const uint32_t count = (end > start) ? end - start : 0;
+    const size_t m = (count < cap) ? count : cap;
+    for (size_t i = 0; i < m; ++i) {
+        out[i] = s->pair[start + i];
+    }
+    *n = m;
+    return (count > cap) ? STARCAL_ERR_CAPACITY : STARCAL_OK;
+}
+
+static starcal_status_t sky_cone(const void *user, const double dir_i[3], double radius_rad,
+                                 uint16_t *out, size_t cap, size_t *n)
+{
+    const sky_t *s = (const sky_t *)user;
+    const double c = cos(radius_rad);
+    size_t k = 0;
+    size_t found = 0;
+    for (uint32_t i = 0; i < s->n; ++i) {
+        if (starcal_v3_dot(s->u[i], dir_i) >= c) {
+            if (k < cap) {
+                out[k++] = (uint16_t)i;
+            }
+            ++found;
+        }
+    }
+    *n = k;
+    return (found > cap) ? STARCAL_ERR_CAPACITY : STARCAL_OK;
+}
+
+// Heap sort of the pairs by cos descending (no libc qsort: keeps the test firmware-clean
+// and deterministic).
+static void sift(uint32_t root, uint32_t n)
+{
+    for (;;) {
+        uint32_t child = 2 * root + 1;
+        if (child >= n) {
+            return;
+        }
+        if (child + 1 < n && g_sky.pair_cos[child + 1] < g_sky.pair_cos[child]) {
+            ++child;
+        }
+        if (g_sky.pair_cos[root] <= g_sky.pair_cos[child]) {
+            return;
+        }
+        const double tc = g_sky.pair_cos[root];
+        const starcal_identify_pair_t tp = g_sky.pair[root];
+        g_sky.pair_cos[root] = g_sky.pair_cos[child];
+        g_sky.pair[root] = g_sky.pair[child];
+        g_sky.pair_cos[child] = tc;
+        g_sky.pair[child] = tp;
+        root = child;
+    }
+}
+
+static void build_sky(void)
+{
+    sc_rng_t r = {0x5C1u};
+    g_sky.n = SKY_STARS;
+    for (uint32_t i = 0; i < SKY_STARS; ++i) {
+        random_cap(&r, SKY_CAP_RAD, g_sky.u[i]);
+        // Magnitudes 1..6 with the number rising about 3x per magnitude.
+        g_sky.mag[i] = (float)(6.0 - log(1.0 + 242.0 * sc_rng_uniform(&r)) / log(3.0));
+    }
+    const double cmax = cos(SKY_MAX_PAIR_RAD);
+    uint32_t np = 0;
+    for (uint32_t i = 0; i < SKY_STARS; ++i) {
+        for (uint32_t j = i + 1; j < SKY_STARS; ++j) {
+            const double c = starcal_v3_dot(g_sky.u[i], g_sky.u[j]);
+            if (c >= cmax) {
+                assert_true(np < SKY_MAX_PAIRS);
+                g_sky.pair[np].a = (uint16_t)i;
+                g_sky.pair[np].b = (uint16_t)j;
+                g_sky.pair_cos[np] = c;
+                ++np;
+            }
+        }
+    }
+    g_sky.n_pairs = np;
+    // Min-heap on cos, then repeatedly move the smallest to the end: descending order.
+    for (uint32_t i = np / 2; i-- > 0;) {
+        sift(i, np);
+    }
+    for (uint32_t end = np; end-- > 1;) {
+        const double tc = g_sky.pair_cos[0];
+        const starcal_identify_pair_t tp = g_sky.pair[0];
+        g_sky.pair_cos[0] = g_sky.pair_cos[end];
+        g_sky.pair[0] = g_sky.pair[end];
+        g_sky.pair_cos[end] = tc;
+        g_sky.pair[end] = tp;
+        sift(0, end);
+    }
+    for (uint32_t i = 1; i < np; ++i) {
+        assert_true(g_sky.pair_cos[i - 1] >= g_sky.pair_cos[i]);
+    }
+}
+
+static starcal_identify_sky_t sky_view(void)
+{
+    starcal_identify_sky_t s;
+    s.user = &g_sky;
+    s.n_stars = g_sky.n;
+    s.max_pair_rad = SKY_MAX_PAIR_RAD;
+    s.star = sky_star;
+    s.pairs = sky_pairs;
+    s.cone = sky_cone;
+    return s;
+}
+
+// ---- cameras and frames ---------------------------------------------------------------------
+
+static void nominal_camera(starcal_camera_t *cam)
+{
+    const starcal_camera_params_t p = {511.5, 511.5, 25.5, 0.0, 0.0, 0.0, 0.0};
+    assert_int_equal(starcal_camera_init(cam, 1024, 1024, 0.00645, 0.00645, &p), STARCAL_OK);
+}
+
+// The truth: f +1 %, principal point (+20, -20) px, radial and tangential distortion.
+static void true_camera(starcal_camera_t *cam)
+{
+    const starcal_camera_params_t p = {531.5, 491.5, 25.755, 2.3e-4, -4e-7, 1.4e-4, -1.4e-4};
+    assert_int_equal(starcal_camera_init(cam, 1024, 1024, 0.00645, 0.00645, &p), STARCAL_OK);
+}
+
+typedef struct {
+    starcal_spot_t spot[STARCAL_MAX_IDENTIFY_SPOTS];
+    int truth[STARCAL_MAX_IDENTIFY_SPOTS]; // catalogue index or -1 for a false spot
+    size_t n;
+    size_t n_true;
+    double q_si[4];
+} frame_t;
+
+static frame_t g_frame;
+
+static void q_for_boresight(sc_rng_t *r, double q_si[4])
+{
+    // Boresight b_I in the cap, random roll: C_IS columns (x, y, b).
+    double b[3];
+    random_cap(r, BORESIGHT_MAX_RAD, b);
+    double t[3] = {gauss(r), gauss(r), gauss(r)};
+    double x[3];
+    double y[3];
+    starcal_v3_cross(b, t, x);
+    assert_int_equal(starcal_v3_normalize(x, x), STARCAL_OK);
+    starcal_v3_cross(b, x, y);
+    double c_si[3][3];
+    for (int k = 0; k < 3; ++k) {
+        c_si[0][k] = x[k];
+        c_si[1][k] = y[k];
+        c_si[2][k] = b[k];
+    }
+    starcal_q_from_m3((const double(*)[3])c_si, q_si);
+}
+
+// Spots of the sky at q_si through cam: noise, misses and false spots; shuffled by flux.
+static void make_frame(sc_rng_t *r, const starcal_camera_t *cam, const double q_si[4],
+                       double noise_px, double p_miss, int n_false, frame_t *f)
+{
+    f->n = 0;
+    f->n_true = 0;
+    memcpy(f->q_si, q_si, sizeof f->q_si);
+    for (uint32_t i = 0; i < g_sky.n && f->n < STARCAL_MAX_IDENTIFY_SPOTS; ++i) {
+        double s[3];
+        double uv[2];
+        starcal_q_rotate(q_si, g_sky.u[i], s);
+        // Only directions inside the optics' field (the polynomial distortion folds far
+        // off-axis directions back onto the detector, which no real lens does).
+        if (s[2] < cos(15.0 * DEG) ||
+            starcal_camera_project(cam, s, uv, NULL, NULL) != STARCAL_OK) {
+            continue;
+        }
+        uv[0] += noise_px * gauss(r);
+        uv[1] += noise_px * gauss(r);
+        if (uv[0] < 0.0 || uv[0] > 1023.0 || uv[1] < 0.0 || uv[1] > 1023.0) {
+            continue;
+        }
+        if (sc_rng_uniform(r) < p_miss) {
+            continue;
+        }
+        starcal_spot_t *sp = &f->spot[f->n];
+        memset(sp, 0, sizeof *sp);
+        sp->u_px = uv[0];
+        sp->v_px = uv[1];
+        sp->flux = (float)(1e5 * pow(10.0, -0.4 * (double)g_sky.mag[i]));
+        f->truth[f->n] = (int)i;
+        ++f->n;
+        ++f->n_true;
+    }
+    for (int k = 0; k < n_false && f->n < STARCAL_MAX_IDENTIFY_SPOTS; ++k) {
+        starcal_spot_t *sp = &f->spot[f->n];
+        memset(sp, 0, sizeof *sp);
+        sp->u_px = sc_rng_range(r, 0.0, 1023.0);
+        sp->v_px = sc_rng_range(r, 0.0, 1023.0);
+        sp->flux = (float)(1e5 * pow(10.0, -0.4 * sc_rng_range(r, 2.0, 6.0)));
+        f->truth[f->n] = -1;
+        ++f->n;
+    }
+}
+
+// Every identified spot is its true star (false spots never tied). Returns the number of
+// correctly identified spots; fails on any wrong one.
+static int check_no_wrong(const frame_t *f, const starcal_identify_result_t *res)
+{
+    int good = 0;
+    for (size_t j = 0; j < f->n; ++j) {
+        const uint16_t s = res->star_of_spot[j];
+        if (s == STARCAL_IDENTIFY_NONE) {
+            continue;
+        }
+        if (f->truth[j] != (int)s) {
+            fail_msg("spot %d (%.1f, %.1f) tied to star %u, truth %d", (int)j, f->spot[j].u_px,
+                     f->spot[j].v_px, (unsigned)s, f->truth[j]);
+        }
+        ++good;
+    }
+    for (size_t j = f->n; j < STARCAL_MAX_IDENTIFY_SPOTS; ++j) {
+        assert_int_equal(res->star_of_spot[j], STARCAL_IDENTIFY_NONE);
+    }
+    assert_int_equal(good, (int)res->n_matched);
+    return good;
+}
+
+static double q_angle(const double a[4], const double b[4])
+{
+    double bc[4];
+    double dq[4];
+    starcal_q_conj(b, bc);
+    starcal_q_mul(a, bc, dq);
+    return 2.0 * atan2(sqrt(dq[1] * dq[1] + dq[2] * dq[2] + dq[3] * dq[3]), fabs(dq[0]));
+}
+
+// The attitude the correct identification gives with the same nominal camera, and the
+// check that the result is within max(1', 5 sigma) of it.
+static void check_attitude(const frame_t *f, const starcal_camera_t *nom,
+                           const starcal_identify_result_t *res)
+{
+    static starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS];
+    size_t n = 0;
+    for (size_t j = 0; j < f->n; ++j) {
+        if (f->truth[j] < 0) {
+            continue;
+        }
+        assert_int_equal(starcal_camera_unproject(nom, f->spot[j].u_px, f->spot[j].v_px,
+                                                  obs[n].b_s),
+                         STARCAL_OK);
+        memcpy(obs[n].r_i, g_sky.u[f->truth[j]], sizeof obs[n].r_i);
+        obs[n].sigma_rad = NOISE_PX * 0.00645 / 25.5;
+        ++n;
+    }
+    starcal_attitude_result_t ref;
+    assert_int_equal(starcal_attitude_solve(obs, n, STARCAL_ATTITUDE_DAVENPORT, &ref),
+                     STARCAL_OK);
+    double ev[3];
+    double v[9];
+    double c[9];
+    for (int i = 0; i < 9; ++i) {
+        c[i] = ref.cov_rad2[i / 3][i % 3];
+    }
+    assert_int_equal(starcal_mat_sym_eig(3, c, ev, v), STARCAL_OK);
+    const double bound = fmax(TOL_ATT_FLOOR_RAD, 5.0 * sqrt(ev[2]));
+    const double d = q_angle(res->q_si, ref.q_si);
+    if (!(d <= bound)) {
+        fail_msg("attitude %.1f arcsec from the correct-identification attitude (bound %.1f; "
+                 "%d reference pairs, %u matched, reference %.1f arcsec from truth)",
+                 d / ARCMIN * 60.0, bound / ARCMIN * 60.0, (int)n, (unsigned)res->n_matched,
+                 q_angle(ref.q_si, f->q_si) / ARCMIN * 60.0);
+    }
+}
+
+static void init_default(void)
+{
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    const starcal_identify_sky_t sky = sky_view();
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    build_sky();
+    return 0;
+}
+
+static void test_lost_in_space_uncalibrated(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t nom;
+    starcal_camera_t tru;
+    nominal_camera(&nom);
+    true_camera(&tru);
+    // The distortion of the truth, largest over the four corners, is about 5 px (the
+    // issue's bound).
+    {
+        starcal_camera_t nodist = tru;
+        nodist.p.q1 = nodist.p.q2 = nodist.p.p1 = nodist.p.p2 = 0.0;
+        double worst = 0.0;
+        for (int c = 0; c < 4; ++c) {
+            double s[3];
+            double uv_d[2];
+            double uv_u[2];
+            assert_int_equal(starcal_camera_unproject(&tru, (c & 1) ? 1023.0 : 0.0,
+                                                      (c & 2) ? 1023.0 : 0.0, s),
+                             STARCAL_OK);
+            assert_int_equal(starcal_camera_project(&tru, s, uv_d, NULL, NULL), STARCAL_OK);
+            assert_int_equal(starcal_camera_project(&nodist, s, uv_u, NULL, NULL), STARCAL_OK);
+            worst = fmax(worst, hypot(uv_d[0] - uv_u[0], uv_d[1] - uv_u[1]));
+        }
+        print_message("truth distortion, worst corner: %.2f px\n", worst);
+        assert_true(worst > 4.5 && worst <= 5.5);
+    }
+    sc_rng_t r = {0x1D5u};
+    int eligible = 0;
+    int solved_eligible = 0;
+    int solved = 0;
+    for (int t = 0; t < N_LIS_FRAMES; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        assert_int_equal((int)g_res.n_spots, (int)g_frame.n);
+        const int good = check_no_wrong(&g_frame, &g_res);
+        if (g_res.solved) {
+            assert_int_equal(g_res.mode, STARCAL_IDENTIFY_MODE_LIS);
+            assert_true(good >= (int)6);
+            check_attitude(&g_frame, &nom, &g_res);
+            ++solved;
+        } else {
+            assert_int_equal((int)g_res.n_matched, 0);
+        }
+        if (g_frame.n_true >= MIN_TRUE_FOR_RATE) {
+            ++eligible;
+            solved_eligible += g_res.solved ? 1 : 0;
+        }
+    }
+    print_message("lost in space: %d of %d solved; %d of %d frames with >= %d stars\n", solved,
+                  N_LIS_FRAMES, solved_eligible, eligible, MIN_TRUE_FOR_RATE);
+    assert_true(eligible >= N_LIS_FRAMES / 2);
+    assert_true((double)solved_eligible >= MIN_LIS_RATE * (double)eligible);
+}
+
+static void test_tracking_and_fallback(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x7Au};
+    double q[4];
+    q_for_boresight(&r, q);
+    q_for_boresight(&r, q);
+    const double step[3] = {0.2 * DEG, -0.1 * DEG, 0.15 * DEG};
+    double qk[4];
+    memcpy(qk, q, sizeof qk);
+    int tracked = 0;
+    for (int k = 0; k < N_TRACK_FRAMES; ++k) {
+        double dq[4];
+        double qn[4];
+        starcal_q_exp(step, dq);
+        starcal_q_mul(dq, qk, qn);
+        memcpy(qk, qn, sizeof qk);
+        make_frame(&r, &tru, qk, NOISE_PX, 0.1, 2, &g_frame);
+        // Prediction: the truth rotated by 0.1 degree (gyro + mounting error), covariance
+        // saying 0.1 degree per axis.
+        const double err[3] = {0.1 * DEG * gauss(&r), 0.1 * DEG * gauss(&r), 0.1 * DEG * gauss(&r)};
+        double qe[4];
+        double qp[4];
+        starcal_q_exp(err, qe);
+        starcal_q_mul(qe, qk, qp);
+        const double s2 = (0.1 * DEG) * (0.1 * DEG);
+        const double cov[3][3] = {{s2, 0, 0}, {0, s2, 0}, {0, 0, s2}};
+        assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, qp, cov, &g_res),
+                         STARCAL_OK);
+        (void)check_no_wrong(&g_frame, &g_res);
+        if (g_res.solved && g_res.mode == STARCAL_IDENTIFY_MODE_TRACKING) {
+            ++tracked;
+        }
+    }
+    print_message("tracking: %d of %d frames tracked\n", tracked, N_TRACK_FRAMES);
+    assert_true(tracked >= N_TRACK_FRAMES - 1);
+    // A prediction 5 degrees off that claims 0.01 degree: tracking must not accept a wrong
+    // match set; lost-in-space then solves the frame.
+    const double off[3] = {0.0, 5.0 * DEG, 0.0};
+    double qe[4];
+    double qp[4];
+    starcal_q_exp(off, qe);
+    starcal_q_mul(qe, qk, qp);
+    const double s2 = (0.01 * DEG) * (0.01 * DEG);
+    const double cov[3][3] = {{s2, 0, 0}, {0, s2, 0}, {0, 0, s2}};
+    assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, qp, cov, &g_res),
+                     STARCAL_OK);
+    (void)check_no_wrong(&g_frame, &g_res);
+    assert_true(g_res.solved);
+    assert_int_equal(g_res.mode, STARCAL_IDENTIFY_MODE_LIS);
+}
+
+static void test_no_solution_cases(void **state)
+{
+    (void)state;
+    init_default();
+    sc_rng_t r = {0xF00u};
+    starcal_camera_t tru;
+    true_camera(&tru);
+    // Only false spots: never a solution.
+    for (int t = 0; t < 5; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, 1.0, 20, &g_frame);
+        assert_int_equal(g_frame.n_true, 0);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        assert_false(g_res.solved);
+        assert_int_equal(g_res.mode, STARCAL_IDENTIFY_MODE_NONE);
+    }
+    // 0, 1, 2 spots: no solution, not an error.
+    double q[4];
+    q_for_boresight(&r, q);
+    make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &g_frame);
+    for (size_t n = 0; n < 3; ++n) {
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, n, &g_res),
+                         STARCAL_OK);
+        assert_false(g_res.solved);
+    }
+    // A star with a second spot 0.6 px away (a blend split in two): that star is ambiguous
+    // and neither spot may be tied to it; the rest still solves.
+    make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &g_frame);
+    assert_true(g_frame.n_true >= 10 && g_frame.n < STARCAL_MAX_IDENTIFY_SPOTS);
+    g_frame.spot[g_frame.n] = g_frame.spot[3];
+    g_frame.spot[g_frame.n].u_px += 0.6;
+    g_frame.truth[g_frame.n] = -1;
+    const int twin_star = g_frame.truth[3];
+    g_frame.truth[3] = -1;
+    g_frame.n++;
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                     STARCAL_OK);
+    assert_true(g_res.solved);
+    (void)check_no_wrong(&g_frame, &g_res);
+    for (size_t j = 0; j < g_frame.n; ++j) {
+        assert_true((int)g_res.star_of_spot[j] != twin_star);
+    }
+}
+
+static void test_bad_inputs(void **state)
+{
+    (void)state;
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(NULL, &nom), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_config_default(&cfg, NULL), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    starcal_identify_sky_t sky = sky_view();
+    assert_int_equal(starcal_identify_init(NULL, &cfg, &sky), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_init(&g_ctx, NULL, &sky), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, NULL), STARCAL_ERR_NULL);
+    // A failed init leaves the context unusable.
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, 3, &g_res),
+                     STARCAL_ERR_NOT_INIT);
+    // Each configuration field outside its range.
+    const struct {
+        int field;
+        double value;
+    } bad[] = {{0, 0.0}, {0, 6.0}, {0, NAN}, {1, -0.01}, {1, 0.06}, {2, -1.0}, {3, 51.0},
+               {4, -0.1}, {5, 1.0}, {5, 11.0}, {6, 0.5}, {7, 3.0}, {8, 1.5}, {9, 2.0},
+               {9, 17.0}, {10, 0.0}, {11, 0.0}, {11, 5000.0}, {12, 0.0}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        starcal_identify_config_t c = cfg;
+        switch (bad[i].field) {
+        case 0: c.centroid_sigma_px = bad[i].value; break;
+        case 1: c.focal_tol_rel = bad[i].value; break;
+        case 2: c.pp_tol_px = bad[i].value; break;
+        case 3: c.distortion_tol_px = bad[i].value; break;
+        case 4: c.model_floor_px = bad[i].value; break;
+        case 5: c.gate_sigma = bad[i].value; break;
+        case 6: c.ambiguity_factor = bad[i].value; break;
+        case 7: c.min_matches = (uint32_t)bad[i].value; break;
+        case 8: c.min_match_fraction = bad[i].value; break;
+        case 9: c.max_lis_spots = (uint32_t)bad[i].value; break;
+        case 10: c.max_triangles = (uint32_t)bad[i].value; break;
+        case 11: c.max_candidates_per_triangle = (uint32_t)bad[i].value; break;
+        default: c.max_candidates = (uint32_t)bad[i].value; break;
+        }
+        if (starcal_identify_init(&g_ctx, &c, &sky) != STARCAL_ERR_CONFIG) {
+            fail_msg("config case %d accepted", (int)i);
+        }
+    }
+    // Field of view outside 3..40 degrees (f = 300 mm: 1.3 degrees).
+    {
+        starcal_identify_config_t c = cfg;
+        c.camera.p.f_mm = 300.0;
+        assert_int_equal(starcal_identify_init(&g_ctx, &c, &sky), STARCAL_ERR_CONFIG);
+    }
+    // Catalogue view problems.
+    {
+        starcal_identify_sky_t s = sky;
+        s.pairs = NULL;
+        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &s), STARCAL_ERR_NULL);
+        s = sky;
+        s.n_stars = STARCAL_MAX_IDENTIFY_STARS + 1u;
+        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &s), STARCAL_ERR_CAPACITY);
+        s = sky;
+        s.max_pair_rad = 0.001;
+        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &s), STARCAL_ERR_CONFIG);
+    }
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    sc_rng_t r = {0xBADu};
+    starcal_camera_t tru;
+    true_camera(&tru);
+    double q[4];
+    q_for_boresight(&r, q);
+    make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &g_frame);
+    assert_int_equal(starcal_identify_lost_in_space(NULL, g_frame.spot, g_frame.n, &g_res),
+                     STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, NULL, 3, &g_res), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, NULL),
+                     STARCAL_ERR_NULL);
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot,
+                                                    STARCAL_MAX_IDENTIFY_SPOTS + 1, &g_res),
+                     STARCAL_ERR_CAPACITY);
+    const double s2 = 1e-6;
+    const double cov[3][3] = {{s2, 0, 0}, {0, s2, 0}, {0, 0, s2}};
+    const double qbad[4] = {2.0, 0.0, 0.0, 0.0};
+    assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, qbad, cov, &g_res),
+                     STARCAL_ERR_RANGE);
+    const double qnan[4] = {NAN, 0.0, 0.0, 0.0};
+    assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, qnan, cov, &g_res),
+                     STARCAL_ERR_NONFINITE);
+    const double covneg[3][3] = {{-s2, 0, 0}, {0, s2, 0}, {0, 0, s2}};
+    assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, q, covneg, &g_res),
+                     STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_identify_track(&g_ctx, g_frame.spot, g_frame.n, NULL, cov, &g_res),
+                     STARCAL_ERR_NULL);
+    // A NaN spot is refused; the context still works afterwards.
+    g_frame.spot[1].v_px = NAN;
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                     STARCAL_ERR_NONFINITE);
+    make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &g_frame);
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                     STARCAL_OK);
+    assert_true(g_res.solved);
+    (void)check_no_wrong(&g_frame, &g_res);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_lost_in_space_uncalibrated),
+        cmocka_unit_test(test_tracking_and_fallback),
+        cmocka_unit_test(test_no_solution_cases),
+        cmocka_unit_test(test_bad_inputs),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}

@@ -1,0 +1,93 @@
+// `starcal identify` end to end on the independent simulator's samples (CONVENTIONS §5
+// datasets): lost-in-space on lis_sample (uncalibrated optics, 0.3 px, false and missed
+// stars) and gyro tracking on paper_sample. Truth (the hip column) is read only here.
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "identify_score.h"
+
+namespace {
+
+// lis_sample: 200 frames; the rate is judged over frames with at least
+// MIN_TRUE_SPOTS catalogue stars among the spots (fewer cannot meet min_matches).
+constexpr int MIN_TRUE_SPOTS = 6;
+constexpr double MIN_RATE_LIS_SAMPLE = 0.985;  // correct / identifiable frames
+constexpr int MAX_WRONG = 0;                    // wrong solutions allowed: none
+
+int failures = 0;
+
+void check(bool ok, const std::string &what)
+{
+    std::printf("%s %s\n", ok ? "PASS" : "FAIL", what.c_str());
+    if (!ok) ++failures;
+}
+
+int run_cli(const std::string &dataset, const std::string &out, const std::string &extra)
+{
+    const std::string cmd = std::string("\"") + STARCAL_CLI + "\" identify \"" + dataset +
+                            "\" --out \"" + out + "\" --catalog \"" STARCAL_DEFAULT_CATALOG
+                            "\" " + extra + " > \"" + out + ".log\" 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+void print(const char *name, const idscore::Score &s)
+{
+    std::printf("%s: %d frames, %d identifiable, %d solved, %d correct, %d wrong (%d with a "
+                "wrong pair, %d attitude out of bound), worst attitude / bound %.3f, "
+                "matched %d of %d true spots\n",
+                name, s.frames, s.identifiable, s.solved, s.correct, s.wrong, s.wrong_pairs,
+                s.wrong_attitude, s.worst_att_ratio, s.matched_true_spots, s.true_spots);
+    for (const auto &n : s.notes) std::printf("  %s\n", n.c_str());
+}
+
+}  // namespace
+
+int main()
+{
+    const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
+    const std::string samples = STARCAL_SAMPLES_DIR;
+    const std::string out = STARCAL_TEST_OUT;
+    for (const char *set : {"lis_sample", "paper_sample"}) {
+        const auto s = starcal_io::read_sensor_json(samples + "/" + set + "/sensor.json");
+        check(s.camera.q1 == 0 && s.camera.q2 == 0 && s.camera.p1 == 0 && s.camera.p2 == 0,
+              std::string(set) + ": sensor.json camera is a pinhole (the scorer assumes it)");
+    }
+
+    // Lost in space, every frame on its own.
+    {
+        const std::string o = out + "/lis_sample";
+        const int rc = run_cli(samples + "/lis_sample", o, "");
+        check(rc == 0, "lis_sample: starcal identify exits 0");
+        const auto sc = idscore::score(samples + "/lis_sample", o, cat, MIN_TRUE_SPOTS);
+        print("lis_sample", sc);
+        check(sc.wrong <= MAX_WRONG, "lis_sample: no wrong solution");
+        check(sc.correct >= MIN_RATE_LIS_SAMPLE * sc.identifiable,
+              "lis_sample: correct identification rate >= 98.5 % of identifiable frames");
+    }
+    // The same frames with --lis on a dataset that has a gyro: identical to tracking's
+    // matches (both must be right), and tracking over the whole paper run.
+    {
+        const std::string o = out + "/paper_sample";
+        const int rc = run_cli(samples + "/paper_sample", o, "");
+        check(rc == 0, "paper_sample: starcal identify exits 0");
+        const auto sc = idscore::score(samples + "/paper_sample", o, cat, MIN_TRUE_SPOTS);
+        print("paper_sample (tracking)", sc);
+        check(sc.solved == sc.frames && sc.frames == 450, "paper_sample: all 450 frames solved");
+        check(sc.wrong == 0, "paper_sample: no wrong solution");
+        check(sc.matched_true_spots == sc.true_spots,
+              "paper_sample: every true spot matched to its truth id");
+        const std::string o2 = out + "/paper_sample_lis";
+        check(run_cli(samples + "/paper_sample", o2, "--lis") == 0,
+              "paper_sample --lis: exits 0");
+        const auto s2 = idscore::score(samples + "/paper_sample", o2, cat, MIN_TRUE_SPOTS);
+        print("paper_sample (lost in space)", s2);
+        check(s2.wrong == 0, "paper_sample --lis: no wrong solution");
+    }
+    // Bad input: a missing dataset is exit 2 with a message, not a crash.
+    check(run_cli(out + "/does_not_exist", out + "/none", "") == 2,
+          "missing dataset: exit 2");
+    std::printf("%s\n", failures == 0 ? "ALL PASS" : "SOME FAILED");
+    return failures == 0 ? 0 : 1;
+}
