@@ -379,7 +379,7 @@ Scenario preset_scenario(const std::string &name)
     Scenario sc;
     sc.name = name;
     sc.seed = 1;
-    sc.flux0_e_s = 1.3e7;  // Hp 2.14 -> 2.7e5 e- in 0.15 s, as the sample datasets
+    sc.flux0_e_s = 1.333e7;  // e-/s at Hp 0, the median of the sample datasets
     // Close pairs within 3 px at the Table-1 plate scale (6.45 um / 25.6 mm) are one spot.
     sc.merge_radius_rad = 3.0 * 0.00645 / 25.6;
     if (name == "paper" || name == "paper-mems") {

@@ -105,7 +105,7 @@ struct Scenario {
     double centroid_noise_px = 0.0;
     double false_stars_per_frame = 0.0;  // exact count when integral, else Poisson mean
     double p_missed = 0.0;
-    double flux0_e_s = 1.2e7;            // centroid flux = flux0 * exposure * 10^(-0.4 Hp)
+    double flux0_e_s = 1.333e7;          // centroid flux = flux0 * exposure * 10^(-0.4 Hp)
     std::optional<Eigen::Vector3d> observer_velocity_km_s;
     ImageSpec images;
 };

@@ -1,0 +1,28 @@
+# Simulator host tests (host_tools/sim): geometry against an independent CONVENTIONS
+# formula, gyro integration and noise statistics, rendered frames, and the comparison
+# with the independent simulator's samples.
+if(TARGET starcal_host AND TARGET starcal_catgen)
+  set(_sim_tests test_sim_geometry)
+  # Samples of the independent simulator (../shared/samples beside the main repo).
+  set(STARCAL_SAMPLES_DIR "" CACHE PATH "directory holding paper_sample/ and lis_sample/")
+  if(NOT STARCAL_SAMPLES_DIR)
+    foreach(_c ${PROJECT_SOURCE_DIR}/../shared/samples ${PROJECT_SOURCE_DIR}/../../shared/samples)
+      if(EXISTS ${_c}/paper_sample/centroids.csv)
+        get_filename_component(_c ${_c} ABSOLUTE)
+        set(STARCAL_SAMPLES_DIR ${_c} CACHE PATH "directory holding paper_sample/ and lis_sample/" FORCE)
+        break()
+      endif()
+    endforeach()
+  endif()
+  if(STARCAL_SAMPLES_DIR)
+    list(APPEND _sim_tests test_sim_samples)
+  endif()
+  foreach(_t ${_sim_tests})
+    starcal_host_test(${_t} SOURCES ${CMAKE_CURRENT_LIST_DIR}/${_t}.cpp
+      LIBS starcal_host starcal_catgen Eigen3::Eigen LABELS "sim")
+    target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+    target_compile_definitions(${_t} PRIVATE
+      STARCAL_SIM_TEST_DATA="${CMAKE_CURRENT_LIST_DIR}/data"
+      STARCAL_SAMPLES_DIR="${STARCAL_SAMPLES_DIR}")
+  endforeach()
+endif()
