@@ -15,6 +15,15 @@
 #include "starcal_math.h"
 #include "starcal_camera.h"
 #include "starcal_types.h"
+#include "starcal_catalog.h"
+#include "starcal_centroid.h"
+#include "starcal_attitude.h"
+#include "starcal_identify.h"
+#include "starcal_gyro.h"
+#include "starcal_window.h"
+#include "starcal_lm.h"
+#include "starcal_calib.h"
+#include "starcal_sensor.h"
 
 /** Library version. */
 #define STARCAL_VERSION_MAJOR 0

@@ -69,6 +69,7 @@
 #include "starcal_config.h"
 #include "starcal_lm.h"
 #include "starcal_status.h"
+#include "starcal_types.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -151,13 +152,8 @@ typedef struct starcal_calib_frame {
     uint8_t reserved;     /**< 0 */
 } starcal_calib_frame_t;
 
-/** One star image (12 bytes, the window's layout). */
-typedef struct starcal_calib_obs {
-    float u_px;     /**< column [px] */
-    float v_px;     /**< row [px] */
-    uint16_t star;  /**< catalogue index into the star directions (lab: ignored) */
-    uint16_t frame; /**< frame index */
-} starcal_calib_obs_t;
+/** One star image (12 bytes): the shared starcal_obs_t, read in place from the window. */
+typedef starcal_obs_t starcal_calib_obs_t;
 
 /** Star direction callback: write u_I (ICRS unit vector) of catalogue index `star`. */
 typedef starcal_status_t (*starcal_calib_star_fn)(void *user, uint16_t star, double u_i[3]);

@@ -83,6 +83,10 @@ typedef int32_t starcal_status_t;
 #define STARCAL_ERR_CALIB_REJECTED (-1001)   /**< accept refused: a gate failed; model unchanged. */
 #define STARCAL_ERR_CALIB_BLOB (-1002)       /**< Stored calibration blob corrupt or wrong size. */
 
+/* ---- sensor (on-board pipeline), -1100 .. -1199 ----------------------------------- */
+#define STARCAL_ERR_SENSOR_TOO_FEW_FRAMES (-1100) /**< Window has < 2 frames: nothing to solve. */
+#define STARCAL_ERR_SENSOR_PENDING_FULL (-1101)   /**< Frames waiting for gyro data overflowed. */
+
 #ifdef __cplusplus
 extern "C" {
 #endif

@@ -32,6 +32,18 @@ typedef struct starcal_spot {
     uint16_t flags; /**< STARCAL_SPOT_* bits */
 } starcal_spot_t;
 
+/**
+ * One identified star image in a correlation window (12 bytes): the measured spot and
+ * the catalogue star it was identified as. The window stores these and the calibration
+ * reads them in place, so both modules share this one type.
+ */
+typedef struct starcal_obs {
+    float u_px;     /**< column [px] (CONVENTIONS §3; float: 6.1e-5 px below 1024 px) */
+    float v_px;     /**< row [px] */
+    uint16_t star;  /**< catalogue index of the identified star (lab: ignored) */
+    uint16_t frame; /**< frame index within the window */
+} starcal_obs_t;
+
 #ifdef __cplusplus
 }
 #endif

@@ -58,6 +58,7 @@
 
 #include "starcal_config.h"
 #include "starcal_status.h"
+#include "starcal_types.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -97,13 +98,8 @@ typedef struct starcal_window_frame {
     uint32_t n_obs;      /**< number of its observations */
 } starcal_window_frame_t;
 
-/** One star image as stored (12 bytes). */
-typedef struct starcal_window_obs {
-    float u_px;    /**< column [px] (CONVENTIONS §3) */
-    float v_px;    /**< row [px] */
-    uint16_t star; /**< catalogue index of the identified star */
-    uint16_t frame; /**< window frame index k */
-} starcal_window_obs_t;
+/** One star image as stored (12 bytes): the shared starcal_obs_t. */
+typedef starcal_obs_t starcal_window_obs_t;
 
 /** One star image offered with a new frame. */
 typedef struct starcal_window_star {

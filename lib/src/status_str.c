@@ -45,6 +45,8 @@ static const status_text_t k_texts[] = {
     {STARCAL_ERR_LM_NO_PARAMS, "lm: no free parameter"},
     {STARCAL_ERR_CALIB_NOT_READY, "calib: no result ready"},
     {STARCAL_ERR_CALIB_REJECTED, "calib: result rejected by acceptance gates"},
+    {STARCAL_ERR_SENSOR_TOO_FEW_FRAMES, "sensor: fewer than two frames in the window"},
+    {STARCAL_ERR_SENSOR_PENDING_FULL, "sensor: too many frames waiting for gyro data"},
     {STARCAL_ERR_CALIB_BLOB, "calib: stored calibration blob corrupt"},
 };
 
