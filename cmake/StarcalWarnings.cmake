@@ -6,7 +6,9 @@ set(STARCAL_C_WARNINGS
 if(STARCAL_WERROR)
   list(APPEND STARCAL_C_WARNINGS -Werror)
 endif()
-set(STARCAL_CXX_WARNINGS -Wall -Wextra -Wshadow -Wconversion)
+# -Wshadow=local: the C headers' `struct starcal_x` tags beside `starcal_x()` functions
+# are a C idiom that plain -Wshadow reports in C++ as "hides constructor".
+set(STARCAL_CXX_WARNINGS -Wall -Wextra -Wshadow=local -Wconversion)
 
 # starcal_lib_warnings(target): strict C11 flags for library code.
 function(starcal_lib_warnings target)
