@@ -52,6 +52,28 @@ foreach(SC_FW_SOURCE IN LISTS SC_FW_SOURCES)
   endif()
 endforeach()
 
+# The machinery's own failure paths: a failing assertion, a fault and the library's
+# invariant hook must each end the run non-zero with their message and no PASS line.
+string(REPLACE ";" "|" SC_FW_EMULATOR "${CMAKE_CROSSCOMPILING_EMULATOR}")
+foreach(mode_expect IN ITEMS
+    "1|assertions|FAILED  \\] fails_int.*FAILED  \\] fails_near.*2 of 3 test"
+    "2|fault|SC_FAULT: HardFault"
+    "3|port_assert|SC_ASSERT: starcal assertion failed: 1 \\+ 1 == 3")
+  string(REPLACE "|" ";" parts "${mode_expect}")
+  list(GET parts 0 mode)
+  list(GET parts 1 what)
+  list(GET parts 2 expect)
+  starcal_firmware_exe(fw_selftest_${what}
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/selftest.c $<TARGET_OBJECTS:sc_cmocka_shim>
+    DEFINES SC_FIRMWARE_TEST SC_SELFTEST_MODE=${mode}
+    INCLUDES ${PROJECT_SOURCE_DIR}/tests/common ${CMAKE_CURRENT_SOURCE_DIR})
+  add_test(NAME fw_selftest_${what}
+    COMMAND ${CMAKE_COMMAND} "-DCMD=${SC_FW_EMULATOR}|$<TARGET_FILE:fw_selftest_${what}>"
+            "-DEXPECT=${expect}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.cmake)
+  set_tests_properties(fw_selftest_${what} PROPERTIES TIMEOUT 60
+    LABELS "firmware;qemu;port")
+endforeach()
+
 # Bit-identity of host and firmware results (tests/golden).
 include(${PROJECT_SOURCE_DIR}/tests/golden/firmware_golden.cmake)
 
