@@ -1,6 +1,7 @@
 # Shared part of the Cortex-M toolchain files (arm-cortex-m7.cmake, arm-cortex-m4f.cmake).
-# The including file sets STARCAL_CPU_FLAGS (compiler CPU/FPU flags) and
-# STARCAL_QEMU_MACHINE (the QEMU board that runs the firmware tests) first.
+# The including file sets STARCAL_CPU_FLAGS (compiler CPU/FPU flags),
+# STARCAL_QEMU_MACHINE (the QEMU board that runs the firmware tests) and
+# STARCAL_FW_TIMEOUT_SCALE (factor on firmware test timeouts) first.
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 
@@ -37,7 +38,8 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 # guest even if the fault handler never runs (CTest's TIMEOUT is the second guard).
 find_program(STARCAL_QEMU qemu-system-arm REQUIRED)
 find_program(STARCAL_TIMEOUT timeout REQUIRED)
-set(STARCAL_QEMU_TIMEOUT_S 120 CACHE STRING "Wall-clock limit of one QEMU firmware run [s]")
+# A last guard against a hung guest; each CTest entry has its own (scaled) TIMEOUT below it.
+math(EXPR STARCAL_QEMU_TIMEOUT_S "600 * ${STARCAL_FW_TIMEOUT_SCALE}")
 set(STARCAL_QEMU_ARGS -M ${STARCAL_QEMU_MACHINE} -nographic -monitor none
     -semihosting-config enable=on,target=native)
 set(CMAKE_CROSSCOMPILING_EMULATOR

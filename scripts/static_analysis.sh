@@ -13,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 INC=(-Ilib/include -Iport/include -Ilib/src)
+JOBS=${JOBS:-$(nproc)}
 SRCS=(lib/src/*.c)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -52,7 +53,10 @@ if ! run_cppcheck "${INC[@]}" "${SRCS[@]}"; then fail=1; fi
 if ! run_cppcheck "${INC[@]}" -DSTARCAL_ENABLE_TRACE "${SRCS[@]}"; then fail=1; fi
 
 echo "static_analysis: $(clang-tidy --version | grep -i version | head -1 | sed 's/^ *//')"
-tidy_out=$(run_tidy "${SRCS[@]}")
+# One clang-tidy per source, JOBS at a time (the analyzer dominates the run time).
+export -f run_tidy
+export INC_STR="${INC[*]}"
+tidy_out=$(printf '%s\n' "${SRCS[@]}" | xargs -P "$JOBS" -I{} bash -c 'INC=($INC_STR); run_tidy "$1"' _ {})
 if [ -n "$tidy_out" ]; then
   echo "$tidy_out"
   fail=1

@@ -12,7 +12,9 @@
 #                           [LABELS <labels>] [PASS_REGEX <re>])
 #     a CTest entry running the image under QEMU; ICOUNT adds -icount shift=7 (needed by
 #     sc_icount.h). The test passes only if the output matches PASS_REGEX (default: a
-#     line starting with PASS) and shows no fault, assertion or failed test.
+#     line starting with PASS) and shows no fault, assertion or failed test. TIMEOUT
+#     (default 300 s) is for the M7 and is multiplied by STARCAL_FW_TIMEOUT_SCALE (the
+#     toolchain file: 1 for the M7, 5 for the M4F with software double).
 
 add_library(starcal_port STATIC starcal_port_cm.c)
 target_link_libraries(starcal_port PUBLIC starcal_port_headers)
@@ -49,8 +51,9 @@ function(starcal_firmware_add_test test_name)
     message(FATAL_ERROR "starcal_firmware_add_test(${test_name}): TARGET is required")
   endif()
   if(NOT ARG_TIMEOUT)
-    set(ARG_TIMEOUT 120)
+    set(ARG_TIMEOUT 300)
   endif()
+  math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${STARCAL_FW_TIMEOUT_SCALE}")
   if(NOT ARG_PASS_REGEX)
     set(ARG_PASS_REGEX "(^|\n)PASS")
   endif()

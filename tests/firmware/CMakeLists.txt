@@ -6,13 +6,16 @@
 # A module whose test needs more than its .c file adds tests/<module>/firmware.cmake.
 # It is included once per test file of the module, after the image target exists, with
 #   SC_FW_TARGET     the executable target (add sources, definitions, dependencies)
-#   SC_FW_TEST       the CTest name (e.g. to set_tests_properties a longer TIMEOUT)
+#   SC_FW_TEST       the CTest name (e.g. set_tests_properties(... TIMEOUT <s>); scale
+#                    <s> by STARCAL_FW_TIMEOUT_SCALE like starcal_firmware_add_test does)
 #   SC_FW_SOURCE     the test's .c file
 #   SC_FW_MODULE     the module directory name
+#   STARCAL_QEMU_MACHINE  the board, mps2-an500 (M7) or mps2-an386 (M4F), e.g. to label a
+#                    test that is slow with software double `long` on the M4F only
 #   STARCAL_CATALOG_BLOB  the host-built catalogue blob passed to the cross configure
 #                         (-DSTARCAL_CATALOG_BLOB=<path>), empty if none was given
 # and may call starcal_fw_embed_file(<target> <file> <c_symbol>) to compile a binary file
-# in as `const unsigned char <c_symbol>[]` plus `const size_t <c_symbol>_size`.
+# in as `const uint8_t <c_symbol>[]` plus `const size_t <c_symbol>_len`.
 set(STARCAL_CATALOG_BLOB "" CACHE FILEPATH
     "Host-built catalogue blob for firmware tests (scripts/test.sh passes it)")
 
@@ -20,17 +23,18 @@ add_library(sc_cmocka_shim OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/sc_cmocka_shim.c)
 target_include_directories(sc_cmocka_shim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 starcal_lib_warnings(sc_cmocka_shim)
 
-# starcal_fw_embed_file(<target> <file> <c_symbol>): generate <c_symbol>.c from a binary
-# file at build time (regenerated when the file changes) and add it to <target>.
-function(starcal_fw_embed_file target file symbol)
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/embed/${symbol}.c)
-  add_custom_command(OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -DIN=${file} -DOUT=${out} -DSYMBOL=${symbol}
-            -P ${PROJECT_SOURCE_DIR}/cmake/StarcalEmbed.cmake
-    DEPENDS ${file} ${PROJECT_SOURCE_DIR}/cmake/StarcalEmbed.cmake
-    COMMENT "Embedding ${file} as ${symbol}[]" VERBATIM)
-  target_sources(${target} PRIVATE ${out})
-endfunction()
+# starcal_fw_embed_file(<target> <file> <c_symbol>): compile a binary file into <target>
+# as `const uint8_t <c_symbol>[]` and `const size_t <c_symbol>_len`, regenerated when the
+# file changes. It uses the catalogue's embedding rule cmake/StarcalEmbedBlob.cmake
+# (branch catalog) and exists wherever that file does.
+include(StarcalEmbedBlob OPTIONAL RESULT_VARIABLE SC_HAVE_EMBED_BLOB)
+if(SC_HAVE_EMBED_BLOB)
+  function(starcal_fw_embed_file target file symbol)
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/embed/${target}/${symbol}.c)
+    starcal_embed_blob(${out} ${file} ${symbol})
+    target_sources(${target} PRIVATE ${out})
+  endfunction()
+endif()
 
 file(GLOB SC_FW_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*/test_*.c)
 list(SORT SC_FW_SOURCES)
@@ -45,7 +49,7 @@ foreach(SC_FW_SOURCE IN LISTS SC_FW_SOURCES)
     DEFINES SC_FIRMWARE_TEST
     INCLUDES ${PROJECT_SOURCE_DIR}/tests/common ${CMAKE_CURRENT_SOURCE_DIR}
              ${PROJECT_SOURCE_DIR}/lib/src)
-  starcal_firmware_add_test(${SC_FW_TEST} TARGET ${SC_FW_TARGET} TIMEOUT 120
+  starcal_firmware_add_test(${SC_FW_TEST} TARGET ${SC_FW_TARGET} TIMEOUT 300
     LABELS "unit;${SC_FW_MODULE}")
   if(EXISTS ${mod_dir}/firmware.cmake)
     include(${mod_dir}/firmware.cmake)
