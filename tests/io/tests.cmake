@@ -16,3 +16,8 @@ else()
   message(STATUS "io: ${STARCAL_SHARED_DIR} has no sample datasets; "
                  "test_io_roundtrip is not built")
 endif()
+
+# docs/datasets.md's worked examples read as the page says.
+starcal_host_test(test_io_docs SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_io_docs.cpp
+  LIBS starcal_host LABELS "io")
+target_compile_definitions(test_io_docs PRIVATE STARCAL_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
