@@ -2,6 +2,8 @@
 #include "io/dataset.h"
 
 #include <cstdio>
+#include <filesystem>
+#include <system_error>
 
 #include "io/fs_util.h"
 
@@ -138,6 +140,18 @@ void check_coverage(const std::string &path, const std::vector<Row> &rows,
 
 }  // namespace
 
+namespace {
+
+// Present in any form: a directory or device under a dataset file's name is then refused
+// by the reader ("not a regular file") rather than skipped.
+bool present(const std::string &path)
+{
+    std::error_code ec;
+    return std::filesystem::exists(std::filesystem::path(path), ec);
+}
+
+}  // namespace
+
 Dataset read_dataset(const std::string &dir)
 {
     Dataset ds;
@@ -146,8 +160,8 @@ Dataset read_dataset(const std::string &dir)
     ds.sensor = read_sensor_json(p("sensor.json"));
     ds.frames = read_frames_csv(p("frames.csv"), &ds.frames_have_image);
 
-    const bool has_gyro = file_exists(p("gyro.csv"));
-    const bool has_inc = file_exists(p("gyro_inc.csv"));
+    const bool has_gyro = present(p("gyro.csv"));
+    const bool has_inc = present(p("gyro_inc.csv"));
     if (has_gyro && has_inc) {
         throw BadInput(p("gyro_inc.csv"), 1, 1,
                        "both gyro.csv and gyro_inc.csv are present: give one gyro stream");
@@ -165,23 +179,23 @@ Dataset read_dataset(const std::string &dir)
         ds.gyro_inc = read_gyro_inc_csv(p("gyro_inc.csv"));
         check_coverage(p("gyro_inc.csv"), *ds.gyro_inc, ds.frames, offset);
     }
-    if (file_exists(p("velocity.csv"))) ds.velocity = read_velocity_csv(p("velocity.csv"));
-    if (file_exists(p("centroids.csv"))) {
+    if (present(p("velocity.csv"))) ds.velocity = read_velocity_csv(p("velocity.csv"));
+    if (present(p("centroids.csv"))) {
         ds.centroids = read_centroids_csv(p("centroids.csv"), ds.frames);
     } else if (!ds.frames_have_image) {
         throw BadInput(p("frames.csv"), 1, 1,
                        "no star data: neither centroids.csv nor an image column in frames.csv");
     }
-    if (file_exists(p("table.csv"))) ds.table = read_table_csv(p("table.csv"), ds.frames);
-    if (file_exists(p("truth.json"))) ds.truth = read_truth_json(p("truth.json"));
-    if (file_exists(p("truth_attitude.csv"))) {
+    if (present(p("table.csv"))) ds.table = read_table_csv(p("table.csv"), ds.frames);
+    if (present(p("truth.json"))) ds.truth = read_truth_json(p("truth.json"));
+    if (present(p("truth_attitude.csv"))) {
         ds.truth_attitude = read_truth_attitude_csv(p("truth_attitude.csv"), ds.frames);
     }
-    if (file_exists(p("attitudes.csv"))) {
+    if (present(p("attitudes.csv"))) {
         ds.attitudes = read_attitudes_csv(p("attitudes.csv"), ds.frames);
     }
-    if (file_exists(p("matches.csv"))) ds.matches = read_matches_csv(p("matches.csv"), ds.frames);
-    if (file_exists(p("gyro_attitude.csv"))) {
+    if (present(p("matches.csv"))) ds.matches = read_matches_csv(p("matches.csv"), ds.frames);
+    if (present(p("gyro_attitude.csv"))) {
         ds.gyro_attitude = read_gyro_attitude_csv(p("gyro_attitude.csv"), ds.frames);
     }
     return ds;

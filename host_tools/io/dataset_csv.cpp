@@ -29,8 +29,9 @@ public:
     {
         const double t = f.number(r, c);
         if (have_ && !(t > prev_)) {
-            throw f.error(r, c, "non-monotonic time: " + f.text(r, c) +
-                                    " is not after the previous row's " + prev_text_);
+            throw f.error(r, c, "non-monotonic time: " + std::string(f.text(r, c)) +
+                                    " is not after the previous row's " +
+                                    std::string(prev_text_));
         }
         have_ = true;
         prev_ = t;
@@ -41,7 +42,7 @@ public:
 private:
     bool have_ = false;
     double prev_ = 0.0;
-    std::string prev_text_;
+    std::string_view prev_text_;  // valid while the CsvFile lives
 };
 
 // Frame ids against frames.csv: present, and in frames.csv order (strictly, for files
@@ -236,7 +237,7 @@ std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image)
         }
         fr.t_s = tc.next(f, r, c_t);
         if (c_img) {
-            fr.image = f.text(r, *c_img);
+            fr.image = std::string(f.text(r, *c_img));
             if (fr.image.empty()) throw f.error(r, *c_img, "empty image path");
             if (!file_exists(join_path(dir, fr.image))) {
                 throw f.error(r, *c_img, "image file not found: " + fr.image);
@@ -381,7 +382,7 @@ std::vector<Attitude> read_attitudes_csv(const std::string &path,
     for (const CsvRow &r : f.rows()) {
         Attitude a;
         a.frame = fc.next(f, r, c_f);
-        a.status = f.text(r, c_s);
+        a.status = std::string(f.text(r, c_s));
         if (!valid_status(a.status)) {
             throw f.error(r, c_s, "status \"" + a.status + "\" is not a word of [a-z0-9_]");
         }

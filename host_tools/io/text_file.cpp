@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,10 +15,24 @@ namespace detail {
 
 std::string read_file(const std::string &path)
 {
-    std::ifstream in(path, std::ios::binary);
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+        throw BadInput(path, 1, 1, "not a regular file");
+    }
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
     if (!in) throw BadInput(path, 1, 1, "cannot open file");
-    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) throw BadInput(path, 1, 1, "cannot read file");
+    const std::streamoff size = in.tellg();
+    if (size < 0) throw BadInput(path, 1, 1, "cannot read file");
+    std::string s(static_cast<size_t>(size), '\0');
+    in.seekg(0);
+    try {
+        in.read(s.data(), static_cast<std::streamsize>(size));
+    } catch (const std::exception &) {
+        throw BadInput(path, 1, 1, "cannot read file");
+    }
+    if (in.gcount() != static_cast<std::streamsize>(size)) {
+        throw BadInput(path, 1, 1, "cannot read file");
+    }
     return s;
 }
 
@@ -97,130 +111,133 @@ void check_text(const std::string &path, const std::string &text)
 
 static bool is_space(char c) { return c == ' ' || c == '\t'; }
 
-static std::string trim(const std::string &s, long *col)
+size_t CsvFile::split(long line_no, size_t b, size_t e)
 {
-    size_t b = 0;
-    size_t e = s.size();
-    while (b < e && is_space(s[b])) ++b;
-    while (e > b && is_space(s[e - 1])) --e;
-    *col += static_cast<long>(b);
-    return s.substr(b, e - b);
-}
-
-// Splits one line (without its LF/CRLF) into fields. `line_start_col` is 1.
-static std::vector<CsvField> split_line(const std::string &path, long line_no,
-                                        const std::string &line)
-{
-    std::vector<CsvField> out;
-    size_t i = 0;
-    const size_t n = line.size();
+    const char *t = text_.data();
+    const auto col_of = [b](size_t i) { return static_cast<uint32_t>(i - b + 1); };
+    size_t count = 0;
+    size_t i = b;
     while (true) {
-        CsvField f;
-        f.col = static_cast<long>(i) + 1;
         size_t j = i;
-        while (j < n && is_space(line[j])) ++j;
-        if (j < n && line[j] == '"') {
-            f.col = static_cast<long>(j) + 1;
+        while (j < e && is_space(t[j])) ++j;
+        if (j < e && t[j] == '"') {
+            const uint32_t col = col_of(j);
             ++j;
-            std::string v;
+            const size_t start = j;
+            bool escaped = false;
             bool closed = false;
-            while (j < n) {
-                if (line[j] == '"') {
-                    if (j + 1 < n && line[j + 1] == '"') {
-                        v += '"';
+            while (j < e) {
+                if (t[j] == '"') {
+                    if (j + 1 < e && t[j + 1] == '"') {
+                        escaped = true;
                         j += 2;
                         continue;
                     }
                     closed = true;
-                    ++j;
                     break;
                 }
-                v += line[j++];
+                ++j;
             }
-            if (!closed) throw BadInput(path, line_no, f.col, "unterminated quoted field");
-            while (j < n && is_space(line[j])) ++j;
-            if (j < n && line[j] != ',') {
-                throw BadInput(path, line_no, static_cast<long>(j) + 1,
-                               "unexpected text after a quoted field");
+            if (!closed) throw BadInput(path_, line_no, col, "unterminated quoted field");
+            Field f{t + start, static_cast<uint32_t>(j - start), col};
+            if (escaped) {
+                auto un = std::make_unique<std::string>();
+                for (size_t k = start; k < j; ++k) {
+                    un->push_back(t[k]);
+                    if (t[k] == '"') ++k;  // "" -> "
+                }
+                f.p = un->data();
+                f.len = static_cast<uint32_t>(un->size());
+                quoted_.push_back(std::move(un));
             }
-            f.text = v;
-            out.push_back(f);
-            if (j >= n) break;
+            ++j;  // closing quote
+            while (j < e && is_space(t[j])) ++j;
+            if (j < e && t[j] != ',') {
+                throw BadInput(path_, line_no, col_of(j) , "unexpected text after a quoted field");
+            }
+            fields_.push_back(f);
+            ++count;
+            if (j >= e) break;
             i = j + 1;
             continue;
         }
-        size_t k = line.find(',', i);
-        if (k == std::string::npos) k = n;
-        long col = f.col;
-        f.text = trim(line.substr(i, k - i), &col);
-        f.col = col;
-        if (f.text.find('"') != std::string::npos) {
-            throw BadInput(path, line_no, f.col, "quote inside an unquoted field");
+        size_t k = i;
+        while (k < e && t[k] != ',') ++k;
+        size_t fb = i;
+        size_t fe = k;
+        while (fb < fe && is_space(t[fb])) ++fb;
+        while (fe > fb && is_space(t[fe - 1])) --fe;
+        for (size_t q = fb; q < fe; ++q) {
+            if (t[q] == '"') throw BadInput(path_, line_no, col_of(fb), "quote inside an unquoted field");
         }
-        out.push_back(f);
-        if (k >= n) break;
+        fields_.push_back(Field{t + fb, static_cast<uint32_t>(fe - fb), col_of(fb)});
+        ++count;
+        if (k >= e) break;
         i = k + 1;
     }
-    return out;
+    return count;
 }
 
 CsvFile::CsvFile(const std::string &path) : path_(path)
 {
-    std::string text = read_file(path);
-    check_text(path, text);
-    if (text.empty()) throw BadInput(path, 1, 1, "empty file: expected a header line");
+    text_ = read_file(path);
+    check_text(path, text_);
+    if (text_.empty()) throw BadInput(path, 1, 1, "empty file: expected a header line");
+    if (text_.size() > 0xFFFFFFF0u) throw BadInput(path, 1, 1, "file larger than 4 GiB");
     size_t pos = 0;
-    if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;  // UTF-8 byte-order mark
+    if (text_.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;  // UTF-8 byte-order mark
     long line_no = 0;
     bool header_done = false;
-    while (pos < text.size()) {
+    const size_t n = text_.size();
+    while (pos < n) {
         ++line_no;
-        const size_t nl = text.find('\n', pos);
-        std::string line;
+        const size_t nl = text_.find('\n', pos);
+        size_t e = nl == std::string::npos ? n : nl;
+        if (e > pos && text_[e - 1] == '\r') --e;
         if (nl == std::string::npos) {
-            line = text.substr(pos);
-            if (!line.empty() && line.back() == '\r') line.pop_back();
-            throw BadInput(path, line_no, static_cast<long>(line.size()) + 1,
+            throw BadInput(path, line_no, static_cast<long>(e - pos) + 1,
                            "last line has no newline: truncated file");
         }
-        line = text.substr(pos, nl - pos);
-        pos = nl + 1;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
         bool blank = true;
-        for (char c : line) blank = blank && is_space(c);
+        for (size_t k = pos; k < e && blank; ++k) blank = is_space(text_[k]);
         if (blank) throw BadInput(path, line_no, 1, "empty line");
-        std::vector<CsvField> fields = split_line(path, line_no, line);
+        const size_t first = fields_.size();
+        const size_t count = split(line_no, pos, e);
+        pos = nl + 1;
         if (!header_done) {
-            for (size_t c = 0; c < fields.size(); ++c) {
-                if (fields[c].text.empty()) {
-                    throw BadInput(path, line_no, fields[c].col, "empty column name in header");
-                }
-                for (size_t d = 0; d < c; ++d) {
-                    if (fields[d].text == fields[c].text) {
-                        throw BadInput(path, line_no, fields[c].col,
-                                       "duplicate column \"" + fields[c].text + "\" in header");
+            for (size_t c = 0; c < count; ++c) {
+                const Field &f = fields_[first + c];
+                const std::string name(f.p, f.len);
+                if (name.empty()) throw BadInput(path, line_no, f.col, "empty column name in header");
+                for (const std::string &h : header_) {
+                    if (h == name) {
+                        throw BadInput(path, line_no, f.col,
+                                       "duplicate column \"" + name + "\" in header");
                     }
                 }
-                header_.push_back(fields[c].text);
+                header_.push_back(name);
             }
+            fields_.clear();
+            ncols_ = header_.size();
             header_done = true;
             continue;
         }
-        if (fields.size() != header_.size()) {
-            const bool last = pos >= text.size();
+        if (count != ncols_) {
+            const bool last = pos >= n;
             throw BadInput(path, line_no, 1,
-                           "expected " + std::to_string(header_.size()) +
-                               " fields as in the header, found " +
-                               std::to_string(fields.size()) +
-                               (last && fields.size() < header_.size() ? " (truncated file?)"
-                                                                       : ""));
+                           "expected " + std::to_string(ncols_) +
+                               " fields as in the header, found " + std::to_string(count) +
+                               (last && count < ncols_ ? " (truncated file?)" : ""));
         }
-        CsvRow r;
-        r.line = line_no;
-        r.fields = std::move(fields);
-        rows_.push_back(std::move(r));
+        rows_.push_back(CsvRow{rows_.size(), line_no});
     }
     if (!header_done) throw BadInput(path, 1, 1, "empty file: expected a header line");
+}
+
+std::string_view CsvFile::text(const CsvRow &r, size_t c) const
+{
+    const Field &f = field(r, c);
+    return std::string_view(f.p, f.len);
 }
 
 size_t CsvFile::require(const char *name) const
@@ -250,7 +267,7 @@ void CsvFile::require_rows() const
 
 BadInput CsvFile::error(const CsvRow &r, size_t c, const std::string &problem) const
 {
-    return BadInput(path_, r.line, r.fields[c].col,
+    return BadInput(path_, r.line, static_cast<long>(field(r, c).col),
                     "column \"" + header_[c] + "\": " + problem);
 }
 
@@ -259,7 +276,7 @@ BadInput CsvFile::error(const CsvRow &r, const std::string &problem) const
     return BadInput(path_, r.line, 1, problem);
 }
 
-static bool ieq(const std::string &a, const char *b)
+static bool ieq(std::string_view a, const char *b)
 {
     size_t i = 0;
     for (; i < a.size() && b[i]; ++i) {
@@ -270,13 +287,13 @@ static bool ieq(const std::string &a, const char *b)
     return i == a.size() && b[i] == '\0';
 }
 
-bool parse_decimal(const std::string &s, double *out, bool *finite)
+bool parse_decimal(std::string_view s, double *out, bool *finite)
 {
     *finite = true;
     size_t i = 0;
     const size_t n = s.size();
     if (i < n && (s[i] == '+' || s[i] == '-')) ++i;
-    const std::string body = s.substr(i);
+    const std::string_view body = s.substr(i);
     if (ieq(body, "inf") || ieq(body, "infinity") || ieq(body, "nan")) {
         *finite = false;
         return true;
@@ -303,7 +320,7 @@ bool parse_decimal(const std::string &s, double *out, bool *finite)
     double v = 0.0;
     const auto res = std::from_chars(first, s.data() + n, v, std::chars_format::general);
     if (res.ec == std::errc::result_out_of_range) {
-        v = std::strtod(s.c_str(), nullptr);  // +-HUGE_VAL on overflow, 0 on underflow
+        v = std::strtod(std::string(s).c_str(), nullptr);  // +-HUGE_VAL on overflow, 0 on underflow
     } else if (res.ec != std::errc() || res.ptr != s.data() + n) {
         return false;
     }
@@ -314,20 +331,25 @@ bool parse_decimal(const std::string &s, double *out, bool *finite)
 
 double CsvFile::number(const CsvRow &r, size_t c) const
 {
-    const std::string &s = r.fields[c].text;
+    const std::string_view s = text(r, c);
     if (s.empty()) throw error(r, c, "empty field, expected a number");
     double v = 0.0;
     bool finite = true;
-    if (!parse_decimal(s, &v, &finite)) throw error(r, c, "non-numeric field \"" + s + "\"");
-    if (!finite) throw error(r, c, "non-finite value \"" + s + "\"");
+    if (!parse_decimal(s, &v, &finite)) {
+        throw error(r, c, "non-numeric field \"" + std::string(s) + "\"");
+    }
+    if (!finite) throw error(r, c, "non-finite value \"" + std::string(s) + "\"");
     return v;
 }
 
 int64_t CsvFile::integer(const CsvRow &r, size_t c, int64_t lo, int64_t hi) const
 {
-    const std::string &s = r.fields[c].text;
+    const std::string s(text(r, c));
     if (s.empty()) throw error(r, c, "empty field, expected an integer");
     const char *first = s.data() + (s[0] == '+' ? 1 : 0);
+    if (first != s.data() && first < s.data() + s.size() && *first == '-') {
+        throw error(r, c, "not an integer \"" + s + "\"");
+    }
     int64_t v = 0;
     const auto res = std::from_chars(first, s.data() + s.size(), v);
     if (res.ec == std::errc::result_out_of_range) {

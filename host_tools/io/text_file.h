@@ -2,8 +2,10 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "io/dataset.h"
@@ -21,21 +23,20 @@ void check_text(const std::string &path, const std::string &text);
 /// 1-based (line, column) of byte offset `pos` in `text`.
 void line_col(const std::string &text, size_t pos, long *line, long *col);
 
-struct CsvField {
-    std::string text;  ///< unquoted, surrounding spaces trimmed
-    long col = 1;      ///< 1-based byte column where the field starts
-};
-
+/// One data row of a CsvFile (an index; the fields live in the file object).
 struct CsvRow {
-    long line = 0;  ///< 1-based line number in the file
-    std::vector<CsvField> fields;
+    size_t index = 0;  ///< 0-based data row
+    long line = 0;     ///< 1-based line number in the file
 };
 
 /// A parsed CSV file: one header line, rows with exactly the header's field count, every
-/// line terminated by LF (CRLF accepted), RFC 4180 quotes allowed.
+/// line terminated by LF (CRLF accepted), RFC 4180 quotes allowed. Fields are views into
+/// the file's text (flat storage: about 16 bytes per field beyond the text itself).
 class CsvFile {
 public:
     explicit CsvFile(const std::string &path);
+    CsvFile(const CsvFile &) = delete;
+    CsvFile &operator=(const CsvFile &) = delete;
 
     const std::string &path() const { return path_; }
     const std::vector<CsvRow> &rows() const { return rows_; }
@@ -51,7 +52,8 @@ public:
     double number(const CsvRow &r, size_t c) const;
     /// Parses a decimal integer in [lo, hi].
     int64_t integer(const CsvRow &r, size_t c, int64_t lo, int64_t hi) const;
-    const std::string &text(const CsvRow &r, size_t c) const { return r.fields[c].text; }
+    /// The field's text: unquoted, surrounding spaces trimmed; valid while *this lives.
+    std::string_view text(const CsvRow &r, size_t c) const;
 
     /// BadInput at the field (r, c): "column \"name\": " + problem.
     BadInput error(const CsvRow &r, size_t c, const std::string &problem) const;
@@ -59,14 +61,27 @@ public:
     BadInput error(const CsvRow &r, const std::string &problem) const;
 
 private:
+    struct Field {
+        const char *p;  // into text_ or into one of quoted_
+        uint32_t len;
+        uint32_t col;   // 1-based byte column of the field's start
+    };
+    // Splits the line [b, e) of text_ (no LF/CR) into fields_, returns the count.
+    size_t split(long line_no, size_t b, size_t e);
+    const Field &field(const CsvRow &r, size_t c) const { return fields_[r.index * ncols_ + c]; }
+
     std::string path_;
+    std::string text_;
     std::vector<std::string> header_;
+    size_t ncols_ = 0;
+    std::vector<Field> fields_;
     std::vector<CsvRow> rows_;
+    std::vector<std::unique_ptr<std::string>> quoted_;  // unescaped quoted fields with ""
 };
 
 /// Parses a whole decimal number: optional sign, digits, '.', exponent. Returns false if
 /// `s` is not such a number; sets *finite false for inf/nan/overflow.
-bool parse_decimal(const std::string &s, double *out, bool *finite);
+bool parse_decimal(std::string_view s, double *out, bool *finite);
 
 /// CSV writer helpers.
 std::string csv_quote(const std::string &s);

@@ -364,6 +364,8 @@ std::vector<Case> cases()
         // ---- integers
         {"negative frame id", {put("frames.csv", "frame,t_s\n-1,10\n")},
          "frames.csv:2:1: column \"frame\": integer -1 outside 0..9223372036854775807"},
+        {"sign on sign", {put("frames.csv", "frame,t_s\n+-1,10\n")},
+         "frames.csv:2:1: column \"frame\": not an integer \"+-1\""},
         {"fractional frame id", {put("frames.csv", "frame,t_s\n1.5,10\n")},
          "frames.csv:2:1: column \"frame\": not an integer \"1.5\""},
         {"negative hip", {put(C, "frame,u_px,v_px,flux,hip\n0,1,2,3,-4\n")},
@@ -511,9 +513,24 @@ void random_garbage(const io_test::TempDir &tmp)
 
 }  // namespace
 
+// A directory where a file should be.
+void not_regular(const io_test::TempDir &tmp)
+{
+    for (const char *name : {"sensor.json", "centroids.csv"}) {
+        make(tmp, {del(name)});
+        std::filesystem::create_directories(tmp.file(name));
+        starcal_io::Dataset ds;
+        ++g_checks;
+        const std::string got = outcome(tmp, &ds);
+        check(got == std::string(name) + ":1:1: not a regular file",
+              std::string(name) + " as a directory: " + got);
+    }
+}
+
 int main()
 {
     io_test::TempDir tmp("strict");
+    not_regular(tmp);
     for (const Case &c : cases()) run_case(tmp, c);
     accepted_forms(tmp);
     random_garbage(tmp);
