@@ -1,5 +1,6 @@
 // CSV files of CONVENTIONS §5: frames, gyro, gyro_inc, velocity, centroids, table,
 // truth_attitude, and the tools' attitudes, matches, gyro_attitude.
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -203,12 +204,20 @@ std::string format_double(double x)
 
 std::string format_time(double t_s)
 {
-    char buf[400];
-    for (int d = 6; d <= 340; ++d) {
-        std::snprintf(buf, sizeof buf, "%.*f", d, t_s);
-        if (std::strtod(buf, nullptr) == t_s) return buf;
+    // Shortest fixed-notation text that reads back to t_s (std::to_chars guarantees the
+    // round trip), padded with zeros to at least 6 decimals. 512 bytes hold any double
+    // (1e308 has 309 digits, the smallest subnormal 324 decimals).
+    char buf[512];
+    const auto res = std::to_chars(buf, buf + sizeof buf, t_s, std::chars_format::fixed);
+    std::string s(buf, res.ptr);
+    size_t dot = s.find('.');
+    if (dot == std::string::npos) {
+        dot = s.size();
+        s += '.';
     }
-    return format_double(t_s);
+    const size_t decimals = s.size() - dot - 1;
+    if (decimals < 6) s.append(6 - decimals, '0');
+    return s;
 }
 
 // ------------------------------------------------------------------ readers
