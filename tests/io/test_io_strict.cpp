@@ -511,8 +511,6 @@ void random_garbage(const io_test::TempDir &tmp)
     }
 }
 
-}  // namespace
-
 // A directory where a file should be.
 void not_regular(const io_test::TempDir &tmp)
 {
@@ -527,6 +525,49 @@ void not_regular(const io_test::TempDir &tmp)
     }
 }
 
+// Valid files cut short or with one byte changed: either still valid or BadInput naming a
+// file of the dataset (a changed frames.csv can make another file's frame ids wrong),
+// never another exception. Truncation inside a line is always refused.
+void mutations(const io_test::TempDir &tmp)
+{
+    std::mt19937 gen(4242);
+    const auto files = base_files();
+    const char printable[] = "0123456789.,-+eE\"\n :{}[]ax";
+    int unexpected = 0;
+    int truncations_accepted = 0;
+    for (int i = 0; i < 400; ++i) {
+        auto it = files.begin();
+        std::advance(it, static_cast<long>(gen() % files.size()));
+        std::string text = it->second;
+        const size_t at = gen() % text.size();
+        const bool truncate = (i % 2) == 0;
+        if (truncate) {
+            text.resize(at);
+        } else {
+            text[at] = printable[gen() % (sizeof printable - 1)];
+        }
+        make(tmp, {put(it->first, text)});
+        try {
+            (void)starcal_io::read_dataset(tmp.path());
+            // A CSV cut inside a line must not read (a cut at a line end may).
+            if (truncate && it->first.find(".csv") != std::string::npos && !text.empty() &&
+                text.back() != '\n') {
+                ++truncations_accepted;
+            }
+        } catch (const starcal_io::BadInput &e) {
+            if (e.file().rfind(tmp.path() + "/", 0) != 0) ++unexpected;
+        } catch (const std::exception &e) {
+            std::fprintf(stderr, "mutation %d of %s: %s\n", i, it->first.c_str(), e.what());
+            ++unexpected;
+        }
+    }
+    g_checks += 2;
+    check(unexpected == 0, "mutated files: only BadInput naming a dataset file");
+    check(truncations_accepted == 0, "CSV cut inside a line is refused");
+}
+
+}  // namespace
+
 int main()
 {
     io_test::TempDir tmp("strict");
@@ -534,5 +575,6 @@ int main()
     for (const Case &c : cases()) run_case(tmp, c);
     accepted_forms(tmp);
     random_garbage(tmp);
+    mutations(tmp);
     return io_test::finish("test_io_strict", g_checks);
 }
