@@ -19,7 +19,6 @@ using detail::CsvRow;
 
 namespace {
 
-constexpr double kUnitQuatTol = 1e-9;  // | |q| - 1 | accepted in files (CONVENTIONS §1)
 constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
 constexpr int64_t kMaxHip = std::numeric_limits<uint32_t>::max();
 
@@ -90,13 +89,8 @@ std::array<double, 4> read_quat(const CsvFile &f, const CsvRow &r, const size_t 
 {
     std::array<double, 4> q{};
     for (int k = 0; k < 4; ++k) q[static_cast<size_t>(k)] = f.number(r, c[k]);
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
-        throw f.error(r, c[0], buf);
-    }
-    if (q[0] < 0.0) throw f.error(r, c[0], "qw < 0 (files store quaternions with qw >= 0)");
+    const std::string problem = detail::quat_problem(q);
+    if (!problem.empty()) throw f.error(r, c[0], problem);
     return q;
 }
 

@@ -19,8 +19,6 @@ using Json = nlohmann::ordered_json;
 
 namespace {
 
-constexpr double kUnitQuatTol = 1e-9;  // | |q| - 1 | accepted in files (CONVENTIONS §1)
-
 // Forward iterator over the text that remembers the offset of the last byte read.
 struct CountingIt {
     using iterator_category = std::forward_iterator_tag;
@@ -264,13 +262,8 @@ public:
     std::array<double, 4> quat(const char *key, const Json &v) const
     {
         const auto q = array<4>(key, v);
-        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
-            char buf[96];
-            std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
-            error(key, buf);
-        }
-        if (q[0] < 0.0) error(key, "qw < 0 (files store quaternions with qw >= 0)");
+        const std::string problem = detail::quat_problem(q);
+        if (!problem.empty()) error(key, problem);
         return q;
     }
     std::optional<std::array<double, 4>> opt_quat(const char *key) const

@@ -365,6 +365,18 @@ int64_t CsvFile::integer(const CsvRow &r, size_t c, int64_t lo, int64_t hi) cons
     return v;
 }
 
+std::string quat_problem(const std::array<double, 4> &q)
+{
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
+        return buf;
+    }
+    if (q[0] < 0.0) return "qw < 0 (files store quaternions with qw >= 0)";
+    return "";
+}
+
 std::string csv_quote(const std::string &s)
 {
     bool need = s.empty() ? false : (s.front() == ' ' || s.back() == ' ');

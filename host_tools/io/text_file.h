@@ -1,6 +1,7 @@
 // Internal to host_tools/io: strict text and CSV parsing shared by the dataset readers.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -82,6 +83,13 @@ private:
 /// Parses a whole decimal number: optional sign, digits, '.', exponent. Returns false if
 /// `s` is not such a number; sets *finite false for inf/nan/overflow.
 bool parse_decimal(std::string_view s, double *out, bool *finite);
+
+/// | |q| - 1 | accepted for a quaternion in a file (CONVENTIONS §1: full precision, so a
+/// quaternion rounded to 6 decimals fails).
+constexpr double kUnitQuatTol = 1e-9;
+
+/// "" if q is a file quaternion (unit within kUnitQuatTol, qw >= 0), else the problem.
+std::string quat_problem(const std::array<double, 4> &q);
 
 /// CSV writer helpers.
 std::string csv_quote(const std::string &s);
