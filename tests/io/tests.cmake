@@ -3,7 +3,18 @@ starcal_host_test(test_io_strict SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_io_stric
   LIBS starcal_host LABELS "io")
 
 # The shared sample and real datasets (read unchanged, written, read back).
-set(STARCAL_SHARED_DIR "/work/shared" CACHE PATH "Shared sample/real datasets (CONVENTIONS §5)")
+# STARCAL_SHARED_DIR: the shared folder beside the main repo (or beside a worktree's parent).
+set(STARCAL_SHARED_DIR "" CACHE PATH "folder holding samples/ and real/ datasets (CONVENTIONS §5)")
+if(NOT STARCAL_SHARED_DIR)
+  foreach(_c ${PROJECT_SOURCE_DIR}/../shared ${PROJECT_SOURCE_DIR}/../../shared)
+    if(EXISTS ${_c}/samples/paper_sample/sensor.json)
+      get_filename_component(_c ${_c} ABSOLUTE)
+      set(STARCAL_SHARED_DIR ${_c} CACHE PATH
+          "folder holding samples/ and real/ datasets (CONVENTIONS §5)" FORCE)
+      break()
+    endif()
+  endforeach()
+endif()
 if(EXISTS "${STARCAL_SHARED_DIR}/samples/paper_sample/sensor.json")
   starcal_host_test(test_io_roundtrip SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_io_roundtrip.cpp
     LIBS starcal_host LABELS "io")
