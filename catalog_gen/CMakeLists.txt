@@ -75,9 +75,12 @@ if(STARCAL_HIP2_DAT)
   add_dependencies(starcal_catalog_default starcal_catalog_default_gen)
 
   include(StarcalEmbedBlob)
-  starcal_embed_blob(${STARCAL_CATALOG_DIR}/starcal_default_catalog_blob.c
-    ${STARCAL_DEFAULT_CATALOG_FILE} starcal_default_catalog_blob
-    DEPENDS starcal_catalog_default_gen)
-  add_library(starcal_catalog_default_blob STATIC EXCLUDE_FROM_ALL
-    ${STARCAL_CATALOG_DIR}/starcal_default_catalog_blob.c)
+  starcal_add_blob_library(starcal_catalog_default_blob ${STARCAL_DEFAULT_CATALOG_FILE}
+    starcal_default_catalog_blob DEPENDS starcal_catalog_default_gen)
+  set_target_properties(starcal_catalog_default_blob PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
+
+# Benchmarks (benchmarks/catalog/RESULTS.md).
+if(EXISTS ${PROJECT_SOURCE_DIR}/benchmarks/catalog/CMakeLists.txt AND TARGET starcal_catalog_default)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/benchmarks/catalog ${CMAKE_CURRENT_BINARY_DIR}/bench)
 endif()

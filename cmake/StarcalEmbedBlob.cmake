@@ -27,6 +27,16 @@ function(starcal_embed_blob out_c in_blob symbol)
     VERBATIM)
 endfunction()
 
+# starcal_add_blob_library(<target> <input blob> <symbol>)
+# A static library holding the embedded blob (rule above), e.g. for firmware:
+#   starcal_add_blob_library(starcal_catalog_blob ${STARCAL_CATALOG_BLOB} starcal_catalog_blob)
+function(starcal_add_blob_library target in_blob symbol)
+  cmake_parse_arguments(ARG "" "" "DEPENDS" ${ARGN})
+  set(_c ${CMAKE_CURRENT_BINARY_DIR}/${target}_${symbol}.c)
+  starcal_embed_blob(${_c} ${in_blob} ${symbol} DEPENDS ${ARG_DEPENDS})
+  add_library(${target} STATIC ${_c})
+endfunction()
+
 if(CMAKE_SCRIPT_MODE_FILE AND DEFINED IN AND DEFINED OUT AND DEFINED SYMBOL)
   if(NOT EXISTS "${IN}")
     message(FATAL_ERROR "StarcalEmbedBlob: input '${IN}' does not exist")

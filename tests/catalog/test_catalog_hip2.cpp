@@ -3,8 +3,8 @@
 // the Hp <= 6.0 count with merges, every dumped star to 1e-9 rad, named stars against
 // hand-computed values, cone and pair search against brute force on the full default
 // blob, corruption detection on the default blob, the strict parser's error messages,
-// the checked-in firmware test blob against a fresh build, sensor.json options and the
-// catalogue cache.
+// the checked-in firmware test blob against a fresh build, the CMake-embedded C array
+// against the blob file, sensor.json options and the catalogue cache.
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -29,6 +29,9 @@
 extern "C" {
 #include "starcal_catalog.h"
 #include "test_catalog_blob.inc"
+// The default blob embedded by cmake/StarcalEmbedBlob.cmake (starcal_catalog_default_blob).
+extern const uint8_t starcal_default_catalog_blob[];
+extern const size_t starcal_default_catalog_blob_len;
 }
 
 namespace {
@@ -541,6 +544,9 @@ int main()
     }
     std::printf("default blob %s: %zu bytes\n", STARCAL_DEFAULT_CATALOG, blob.size());
     CHECK(blob.size() <= 1024u * 1024u, "default blob over 1 MiB");
+    CHECK(starcal_default_catalog_blob_len == blob.size() &&
+              std::equal(blob.begin(), blob.end(), starcal_default_catalog_blob),
+          "CMake-embedded C array differs from the blob file");
     TIMED(check_counts_and_dump(stars, cat));
     TIMED(check_named_stars(cat));
     TIMED(check_cone(cat));

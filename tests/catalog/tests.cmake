@@ -9,6 +9,6 @@ starcal_unit_test(test_catalog SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_catalog.c
 # Host: default blob and hip2.dat against independent computations.
 if(TARGET starcal_catalog_default)
   starcal_host_test(test_catalog_hip2 SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_catalog_hip2.cpp
-    LIBS starcal_catgen starcal_catalog_default Eigen3::Eigen LABELS "catalog")
+    LIBS starcal_catgen starcal_catalog_default starcal_catalog_default_blob Eigen3::Eigen LABELS "catalog")
   target_include_directories(test_catalog_hip2 PRIVATE ${CMAKE_CURRENT_LIST_DIR})
 endif()
