@@ -84,3 +84,5 @@ endif()
 if(EXISTS ${PROJECT_SOURCE_DIR}/benchmarks/catalog/CMakeLists.txt AND TARGET starcal_catalog_default)
   add_subdirectory(${PROJECT_SOURCE_DIR}/benchmarks/catalog ${CMAKE_CURRENT_BINARY_DIR}/bench)
 endif()
+
+install(TARGETS catalog_gen RUNTIME DESTINATION bin)

@@ -225,6 +225,14 @@ std::string cache_dir();
  */
 std::string cached_catalog_for(const Options &o);
 
+/**
+ * Julian date (UTC scale) of an ISO-8601 UTC time "YYYY-MM-DDTHH:MM:SS[.fff]Z", e.g. a
+ * sensor.json "utc_t0" (CONVENTIONS §5), for starcal_catalog_zenith. Proleptic Gregorian
+ * calendar, years 1900..2200; no leap-second second (":60") accepted.
+ * @throws std::invalid_argument naming the text and the problem.
+ */
+double utc_iso8601_to_jd(const std::string &utc);
+
 /** Path of the default blob generated at build time ("" if unknown). */
 std::string default_catalog_path();
 

@@ -493,6 +493,52 @@ std::string cache_dir()
     return std::string(home) + "/.cache/starcal";
 }
 
+double utc_iso8601_to_jd(const std::string &utc)
+{
+    auto bad = [&utc](const char *why) {
+        return std::invalid_argument("UTC time '" + utc + "': " + why +
+                                     " (expected YYYY-MM-DDTHH:MM:SS[.fff]Z)");
+    };
+    if (utc.size() < 20 || utc[4] != '-' || utc[7] != '-' || (utc[10] != 'T' && utc[10] != ' ') ||
+        utc[13] != ':' || utc[16] != ':' || utc.back() != 'Z') {
+        throw bad("malformed");
+    }
+    auto num = [&](std::size_t pos, std::size_t len) {
+        int v = 0;
+        for (std::size_t i = pos; i < pos + len; ++i) {
+            if (utc[i] < '0' || utc[i] > '9') {
+                throw bad("non-digit");
+            }
+            v = v * 10 + (utc[i] - '0');
+        }
+        return v;
+    };
+    const int y = num(0, 4), mo = num(5, 2), d = num(8, 2), h = num(11, 2), mi = num(14, 2);
+    const std::string sec_text = utc.substr(17, utc.size() - 18);
+    char *end = nullptr;
+    const double sec = std::strtod(sec_text.c_str(), &end);
+    if (sec_text.size() < 2 || end != sec_text.c_str() + sec_text.size() || sec_text[0] < '0' ||
+        sec_text[0] > '9' || !(sec >= 0.0 && sec < 60.0)) {
+        throw bad("seconds out of range");
+    }
+    static const int k_mdays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+    const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+    if (y < 1900 || y > 2200 || mo < 1 || mo > 12 || d < 1 || d > k_mdays[mo - 1] ||
+        (mo == 2 && d == 29 && !leap) || h > 23 || mi > 59) {
+        throw bad("date or time out of range");
+    }
+    // Days since 1970-01-01 in the proleptic Gregorian calendar: count from March so the
+    // leap day is last (era-of-400-years form of the civil-from-days inversion).
+    const int yy = mo <= 2 ? y - 1 : y;
+    const int era = yy / 400;
+    const int yoe = yy - era * 400;
+    const int mp = (mo + 9) % 12;
+    const int doy = (153 * mp + 2) / 5 + d - 1;
+    const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    const long days = static_cast<long>(era) * 146097L + doe - 719468L;
+    return 2440587.5 + static_cast<double>(days) + (h * 3600.0 + mi * 60.0 + sec) / 86400.0;
+}
+
 std::string default_catalog_path()
 {
 #ifdef STARCAL_DEFAULT_CATALOG_PATH

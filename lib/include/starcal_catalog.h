@@ -307,6 +307,33 @@ STARCAL_WUR starcal_status_t starcal_catalog_refract(const starcal_site_t *site,
                                                     const double u_i[3], double u_app[3],
                                                     double *refraction_rad);
 
+/** starcal_apparent_t::flags: apply stellar aberration from v_obs_km_s. */
+#define STARCAL_APPARENT_ABERRATION 0x0001u
+/** starcal_apparent_t::flags: apply refraction with site and zenith_i. */
+#define STARCAL_APPARENT_REFRACTION 0x0002u
+
+/** What turns a catalogue direction into the observed one (CONVENTIONS §5). */
+typedef struct starcal_apparent {
+    uint32_t flags;        /**< STARCAL_APPARENT_* bits; 0 = catalogue direction unchanged */
+    double v_obs_km_s[3];  /**< observer velocity, ICRS [km/s] (ABERRATION) */
+    starcal_site_t site;   /**< site (REFRACTION: pressure, temperature, height) */
+    double zenith_i[3];    /**< local zenith, ICRS, at the frame time (REFRACTION), from
+                                starcal_catalog_zenith */
+} starcal_apparent_t;
+
+/**
+ * @brief Apparent direction of a catalogue star: aberration first (barycentric to the
+ * observer's frame), then refraction of that direction (starcal_catalog_aberrate,
+ * starcal_catalog_refract), as selected by @p cfg->flags.
+ * @param cfg   corrections; not NULL.
+ * @param u_i   catalogue direction, ICRS; not NULL.
+ * @param u_app apparent unit vector (may alias u_i); not NULL.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_CONFIG (unknown flag bits); any status
+ *   of starcal_catalog_aberrate / starcal_catalog_refract.
+ */
+STARCAL_WUR starcal_status_t starcal_catalog_apparent(const starcal_apparent_t *cfg,
+                                                     const double u_i[3], double u_app[3]);
+
 #ifdef __cplusplus
 }
 #endif

@@ -227,3 +227,38 @@ starcal_status_t starcal_catalog_refract(const starcal_site_t *site, const doubl
     }
     return STARCAL_OK;
 }
+
+starcal_status_t starcal_catalog_apparent(const starcal_apparent_t *cfg, const double u_i[3],
+                                          double u_app[3])
+{
+    if (cfg == NULL || u_i == NULL || u_app == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if ((cfg->flags & ~(STARCAL_APPARENT_ABERRATION | STARCAL_APPARENT_REFRACTION)) != 0u) {
+        return STARCAL_ERR_CONFIG;
+    }
+    if (!finite3(u_i)) {
+        return STARCAL_ERR_NONFINITE;
+    }
+    const double n = sqrt(dot3(u_i, u_i));
+    if (!(n > 0.0)) {
+        return STARCAL_ERR_MATH_DEGENERATE;
+    }
+    double u[3] = {u_i[0] / n, u_i[1] / n, u_i[2] / n};
+    if ((cfg->flags & STARCAL_APPARENT_ABERRATION) != 0u) {
+        const starcal_status_t st = starcal_catalog_aberrate(u, cfg->v_obs_km_s, u);
+        if (st != STARCAL_OK) {
+            return st;
+        }
+    }
+    if ((cfg->flags & STARCAL_APPARENT_REFRACTION) != 0u) {
+        const starcal_status_t st = starcal_catalog_refract(&cfg->site, cfg->zenith_i, u, u, NULL);
+        if (st != STARCAL_OK) {
+            return st;
+        }
+    }
+    for (int i = 0; i < 3; ++i) {
+        u_app[i] = u[i];
+    }
+    return STARCAL_OK;
+}

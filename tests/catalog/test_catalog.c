@@ -500,6 +500,33 @@ static void test_zenith(void **state)
     assert_int_equal(starcal_catalog_zenith(&bad, 2461000.5, z), STARCAL_ERR_RANGE);
 }
 
+static void test_apparent_composition(void **state)
+{
+    (void)state;
+    starcal_apparent_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    const double u[3] = {0.6, 0.0, 0.8};
+    double out[3];
+    // No flags: the catalogue direction, normalised.
+    assert_int_equal(starcal_catalog_apparent(&cfg, u, out), STARCAL_OK);
+    SC_ASSERT_NEAR(angle_between(out, u), 0.0, 1e-15);
+    cfg.flags = STARCAL_APPARENT_ABERRATION | STARCAL_APPARENT_REFRACTION;
+    cfg.v_obs_km_s[0] = 10.0;
+    cfg.v_obs_km_s[1] = -25.0;
+    cfg.v_obs_km_s[2] = 3.0;
+    cfg.site.pressure_hpa = 860.0;
+    cfg.site.temperature_c = 5.0;
+    cfg.zenith_i[2] = 1.0;
+    assert_int_equal(starcal_catalog_apparent(&cfg, u, out), STARCAL_OK);
+    double a[3];
+    double b[3];
+    assert_int_equal(starcal_catalog_aberrate(u, cfg.v_obs_km_s, a), STARCAL_OK);
+    assert_int_equal(starcal_catalog_refract(&cfg.site, cfg.zenith_i, a, b, NULL), STARCAL_OK);
+    SC_ASSERT_NEAR(angle_between(out, b), 0.0, 1e-15);
+    cfg.flags = 0x8u;
+    assert_int_equal(starcal_catalog_apparent(&cfg, u, out), STARCAL_ERR_CONFIG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -514,6 +541,7 @@ int main(void)
         cmocka_unit_test(test_aberration),
         cmocka_unit_test(test_refraction),
         cmocka_unit_test(test_zenith),
+        cmocka_unit_test(test_apparent_composition),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

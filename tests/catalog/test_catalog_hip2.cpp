@@ -516,6 +516,35 @@ void check_sensor_and_cache(const std::vector<starcal_catgen::Hip2Star> &)
     CHECK(std::system(cmd.c_str()) == 0, "cleanup");
 }
 
+void check_utc()
+{
+    namespace cg = starcal_catgen;
+    struct Case {
+        const char *text;
+        double jd;
+    };
+    // Known: J2000.0 = 2000-01-01T12:00:00 (JD 2451545.0, here as UTC), the Unix epoch
+    // (JD 2440587.5), and the CONVENTIONS example utc_t0 (datetime arithmetic).
+    const Case cases[] = {{"2000-01-01T12:00:00Z", 2451545.0},
+                          {"1970-01-01T00:00:00Z", 2440587.5},
+                          {"2026-12-12T16:13:16Z", 2461387.1758796297},
+                          {"2024-02-29T06:00:00.5Z", 2460369.7500057872}};
+    for (const Case &c : cases) {
+        const double jd = cg::utc_iso8601_to_jd(c.text);
+        CHECK(std::fabs(jd - c.jd) < 1e-9, "%s: %.10f vs %.10f", c.text, jd, c.jd);
+    }
+    for (const char *b : {"2023-02-29T00:00:00Z", "2026-12-12T16:13:16", "2026-13-01T00:00:00Z",
+                          "2026-12-12T24:00:00Z", "2026-12-12T16:13:60Z", "x"}) {
+        bool threw = false;
+        try {
+            (void)cg::utc_iso8601_to_jd(b);
+        } catch (const std::invalid_argument &e) {
+            threw = std::string(e.what()).find(b) != std::string::npos;
+        }
+        CHECK(threw, "'%s' not rejected with its text", b);
+    }
+}
+
 }  // namespace
 
 double seconds_since(std::chrono::steady_clock::time_point t0)
@@ -556,6 +585,7 @@ int main()
     const std::vector<starcal_catgen::Hip2Star> parsed = starcal_catgen::read_hip2(hip2);
     TIMED(check_test_blob_current(parsed));
     TIMED(check_sensor_and_cache(parsed));
+    TIMED(check_utc());
     if (g_fail != 0) {
         std::fprintf(stderr, "%d failures\n", g_fail);
         return 1;
