@@ -274,8 +274,9 @@ STARCAL_WUR starcal_status_t starcal_catalog_zenith(const starcal_site_t *site, 
  * (Sky & Telescope 72, 70, 1986; Meeus, Astronomical Algorithms, 2nd ed., eq. 16.4)
  * with Meeus' zenith offset so that R(90 deg) = 0 and his pressure/temperature factor:
  *   R [arcmin] = (1.02 cot(h + 10.3/(h + 5.11)) + 0.0019279) (P/1010) (283/(273 + T)),
- * h in degrees. Agrees with the Pulkovo/Garfinkel tables to ~4" at all elevations; the
- * formula's own error vs a real atmosphere is mostly proportional to R.
+ * h in degrees. Consistent with Bennett's formula to ~5"; about 5 % above the Pulkovo
+ * tables at mid elevations (60.9" vs 58.0" at 45 deg), an error nearly proportional to R
+ * (see docs/catalog.md for what that means for a calibration).
  *
  * @param elev_true_rad true elevation [rad], -1 deg..90 deg.
  * @param pressure_hpa  [hPa], 100..1100.
