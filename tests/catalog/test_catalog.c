@@ -31,6 +31,8 @@ static uint8_t g_copy[sizeof starcal_test_catalog_blob];
 static double g_u[MAX_STARS][3];
 static uint16_t g_out[MAX_STARS + 2];
 static starcal_catalog_pair_t g_pairs[MAX_PAIRS + 2];
+static starcal_catalog_pair_t g_brute[MAX_PAIRS];
+static double g_brute_dot[MAX_PAIRS];
 
 static void init_cat(void)
 {
@@ -265,12 +267,19 @@ static void test_pairs_equal_brute_force(void **state)
     starcal_catalog_info_t info;
     assert_int_equal(starcal_catalog_info(&g_cat, &info), STARCAL_OK);
     const double cmax = cos(info.max_pair_angle_rad);
-    // The index holds exactly the pairs within the maximum angle, in ascending angle.
+    // Brute force once: every pair within the maximum angle, with its dot product. The
+    // index must hold exactly these, in ascending angle.
     uint32_t n_brute = 0;
     for (uint32_t a = 0; a < n; ++a) {
         for (uint32_t b = a + 1; b < n; ++b) {
-            n_brute += (g_u[a][0] * g_u[b][0] + g_u[a][1] * g_u[b][1] + g_u[a][2] * g_u[b][2] >=
-                        cmax);
+            const double dp = g_u[a][0] * g_u[b][0] + g_u[a][1] * g_u[b][1] + g_u[a][2] * g_u[b][2];
+            if (dp >= cmax) {
+                assert_true(n_brute < MAX_PAIRS);
+                g_brute[n_brute].a = (uint16_t)a;
+                g_brute[n_brute].b = (uint16_t)b;
+                g_brute_dot[n_brute] = dp;
+                ++n_brute;
+            }
         }
     }
     assert_int_equal(info.pair_count, n_brute);
@@ -297,12 +306,9 @@ static void test_pairs_equal_brute_force(void **state)
         const double c_hi = cos(lo);
         const double c_max = hi > info.max_pair_angle_rad ? cmax : c_lo;
         uint32_t n_expect = 0;
-        for (uint32_t a = 0; a < n; ++a) {
-            for (uint32_t b = a + 1; b < n; ++b) {
-                const double dp =
-                    g_u[a][0] * g_u[b][0] + g_u[a][1] * g_u[b][1] + g_u[a][2] * g_u[b][2];
-                n_expect += (dp >= c_max && dp >= cmax && dp <= c_hi);
-            }
+        for (uint32_t k = 0; k < n_brute; ++k) {
+            const double dp = g_brute_dot[k];
+            n_expect += (dp >= c_max && dp <= c_hi);
         }
         size_t found = 0;
         g_pairs[MAX_PAIRS].a = GUARD;
