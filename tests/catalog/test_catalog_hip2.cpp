@@ -21,6 +21,7 @@
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
@@ -545,6 +546,78 @@ void check_utc()
     }
 }
 
+// The tool itself: exit codes and messages (CLI conventions: 0 ok, 2 bad input naming
+// file and line, --help exits 0).
+int run(const std::string &cmd, std::string &out)
+{
+    out.clear();
+    FILE *p = ::popen((cmd + " 2>&1").c_str(), "r");
+    if (p == nullptr) {
+        return -1;
+    }
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p) != nullptr) {
+        out += buf;
+    }
+    const int st = ::pclose(p);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+void check_tool(const std::string &hip2)
+{
+    const std::string exe = CATALOG_GEN_EXE;
+    std::string out;
+    CHECK(run(exe + " --help", out) == 0 && out.find("example:") != std::string::npos, "--help");
+    CHECK(run(exe + " --mag-limit 6 --bogus 1 --out x.bin", out) == 2 &&
+              out.find("--bogus") != std::string::npos, "unknown option: %s", out.c_str());
+    // A malformed line 2 of a copy of hip2.dat: exit 2, message names file and line.
+    const char *bad = "test_catalog_tool_bad.dat";
+    {
+        std::ifstream in(hip2);
+        std::ofstream o(bad);
+        std::string l;
+        for (int i = 0; i < 3 && std::getline(in, l); ++i) {
+            if (i == 1) {
+                l[131] = '?';
+            }
+            o << l << "\n";
+        }
+    }
+    CHECK(run(exe + " --hip2 " + bad + " --out x.bin", out) == 2 &&
+              out.find(std::string(bad) + ":2: column 132: Hpmag") != std::string::npos,
+          "bad hip2: %s", out.c_str());
+    std::remove(bad);
+    // A small catalogue in every output form, from a sensor.json.
+    const std::string dir = "test_catalog_tool_out";
+    CHECK(std::system(("mkdir -p " + dir).c_str()) == 0, "mkdir");
+    {
+        std::ofstream s(dir + "/sensor.json");
+        s << R"({"width": 2048, "height": 2048, "pitch_mm": [0.0055, 0.0055],
+                 "camera": {"f_mm": 35.0}, "catalog_epoch_jyear": 2025.0})";
+    }
+    CHECK(run(exe + " --sensor " + dir + "/sensor.json --mag-limit 2.5 --out " + dir +
+                  "/c.bin --c-source " + dir + "/c.c --dump-csv " + dir + "/c.csv",
+              out) == 0 &&
+              out.find("pairs <= 18.") != std::string::npos,
+          "sensor.json run: %s", out.c_str());
+    const std::vector<uint8_t> b = slurp(dir + "/c.bin");
+    starcal_catalog_t c;
+    starcal_catalog_info_t info{};
+    CHECK(starcal_catalog_init(&c, b.data(), b.size()) == STARCAL_OK &&
+              starcal_catalog_info(&c, &info) == STARCAL_OK && info.epoch_jyear == 2025.0 &&
+              std::fabs(info.max_pair_angle_rad - 2.0 * std::atan(1024 * 0.0055 / 35.0)) < 1e-15,
+          "tool blob");
+    std::ifstream csv(dir + "/c.csv");
+    std::string header;
+    std::getline(csv, header);
+    CHECK(header == "hip,ra_rad,dec_rad,hp_mag,flags,members", "csv header '%s'", header.c_str());
+    std::ifstream csrc(dir + "/c.c");
+    const std::string text((std::istreambuf_iterator<char>(csrc)), {});
+    CHECK(text.find("const uint8_t starcal_catalog_blob[" + std::to_string(b.size()) + "]") !=
+              std::string::npos, "C source");
+    CHECK(std::system(("rm -rf " + dir).c_str()) == 0, "cleanup");
+}
+
 }  // namespace
 
 double seconds_since(std::chrono::steady_clock::time_point t0)
@@ -586,6 +659,7 @@ int main()
     TIMED(check_test_blob_current(parsed));
     TIMED(check_sensor_and_cache(parsed));
     TIMED(check_utc());
+    TIMED(check_tool(hip2));
     if (g_fail != 0) {
         std::fprintf(stderr, "%d failures\n", g_fail);
         return 1;

@@ -11,4 +11,6 @@ if(TARGET starcal_catalog_default)
   starcal_host_test(test_catalog_hip2 SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_catalog_hip2.cpp
     LIBS starcal_catgen starcal_catalog_default starcal_catalog_default_blob Eigen3::Eigen LABELS "catalog")
   target_include_directories(test_catalog_hip2 PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+  target_compile_definitions(test_catalog_hip2 PRIVATE CATALOG_GEN_EXE="$<TARGET_FILE:catalog_gen>")
+  add_dependencies(test_catalog_hip2 catalog_gen)
 endif()
