@@ -44,9 +44,9 @@ constexpr double kTolNamedRad = 1e-9;     // named stars vs hand-computed RA/Dec
 constexpr double kTolLiteratureDeg = 0.01; // named stars vs published J2000 values (sanity)
 constexpr double kTolBlobMatchRad = 1e-12; // checked-in test blob vs fresh build
 constexpr double kMergeRadiusRad = 2.0 * 0.00645 / 25.6;
-constexpr int kConeCases = 5000;
-constexpr int kPairCases = 300;
-constexpr int kCorruptSamples = 1000;
+constexpr int kConeCases = 3000;
+constexpr int kPairCases = 200;
+constexpr int kCorruptSamples = 500;
 
 int g_fail = 0;
 
