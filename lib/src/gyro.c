@@ -186,9 +186,9 @@ static void rate_model(const starcal_gyro_t *g, uint64_t n, uint64_t lo, uint64_
     // Divided differences in place: c[k] = f[s_0..s_k].
     for (uint32_t j = 1; j < m; ++j) {
         for (uint32_t k = m - 1u; k >= j; --k) {
-            const double den = s[k] - s[k - j];
+            const double inv = 1.0 / (s[k] - s[k - j]);
             for (int ax = 0; ax < 3; ++ax) {
-                c[k][ax] = (c[k][ax] - c[k - 1u][ax]) / den;
+                c[k][ax] = (c[k][ax] - c[k - 1u][ax]) * inv;
             }
         }
     }
