@@ -7,7 +7,6 @@
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 #include <time.h>
 
 #include "bench_gyro_common.h"
@@ -67,23 +66,14 @@ static double run_lib(starcal_gyro_input_t input, uint32_t stencil)
     return (t1 - t0) * 1e9 / (double)N_SAMPLES;
 }
 
-// The peer: zero-order hold, q <- exp(-w h) (x) q, renormalised every 16 samples.
+// The peer (bench_peer_step) over the whole stream; returns ns per sample.
 static double run_peer(void)
 {
     double q[4] = {1.0, 0.0, 0.0, 0.0};
     const double t0 = now_s();
     for (uint32_t k = 0; k < N_SAMPLES; ++k) {
-        const double th[3] = {-g_rate[k][0] * 0.01, -g_rate[k][1] * 0.01, -g_rate[k][2] * 0.01};
-        double dq[4];
-        double qn[4];
-        starcal_q_exp(th, dq);
-        starcal_q_mul(dq, q, qn);
-        if ((k & 15u) == 15u) {
-            if (starcal_q_normalize(qn, q) != STARCAL_OK) {
-                exit(1);
-            }
-        } else {
-            memcpy(q, qn, sizeof q);
+        if (bench_peer_step(q, g_rate[k], k) != 0) {
+            exit(1);
         }
     }
     const double t1 = now_s();
@@ -123,19 +113,15 @@ static double run_window(void)
         starcal_window_init(&g_win, &cfg) != STARCAL_OK) {
         exit(1);
     }
-    starcal_window_star_t stars[15];
-    for (int j = 0; j < 15; ++j) {
-        stars[j].u_px = 30.0 + 60.0 * j;
-        stars[j].v_px = 1000.0 - 55.0 * j;
-        stars[j].star = (uint16_t)(j * 11);
-    }
+    starcal_window_star_t stars[BENCH_N_STARS];
+    bench_stars(stars);
     const double q[4] = {0.9999, 0.01, -0.002, 0.0099};
     const double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     const double qu[4] = {q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn};
     const double w[3] = {0.01, 0.0, -0.01};
     const double t0 = now_s();
     for (uint32_t k = 0; k < (uint32_t)STARCAL_MAX_WINDOW_FRAMES; ++k) {
-        if (starcal_window_add_frame(&g_win, (int64_t)k * 200000, qu, w, stars, 15u) !=
+        if (starcal_window_add_frame(&g_win, (int64_t)k * 200000, qu, w, stars, BENCH_N_STARS) !=
             STARCAL_OK) {
             exit(1);
         }
@@ -152,21 +138,10 @@ int main(int argc, char **argv)
         bench_sample(0, k, g_rate[k]);
         bench_sample(1, k, g_inc[k]);
     }
-    static const struct {
-        const char *name;
-        starcal_gyro_input_t input;
-        uint32_t stencil;
-    } cases[] = {
-        {"rate, stencil 6 (default)", STARCAL_GYRO_RATE, 6u},
-        {"rate, stencil 4", STARCAL_GYRO_RATE, 4u},
-        {"rate, stencil 2", STARCAL_GYRO_RATE, 2u},
-        {"increment, stencil 6", STARCAL_GYRO_INCREMENT, 6u},
-        {"increment, stencil 4", STARCAL_GYRO_INCREMENT, 4u},
-        {"increment, stencil 2", STARCAL_GYRO_INCREMENT, 2u},
-    };
-    const int n_cases = (int)(sizeof cases / sizeof cases[0]);
-    static double t_case[6][MAX_REPS];
-    static double ratio[6][MAX_REPS];
+    const bench_case_t *cases = k_bench_cases;
+    const int n_cases = (int)BENCH_N_CASES;
+    static double t_case[BENCH_N_CASES][MAX_REPS];
+    static double ratio[BENCH_N_CASES][MAX_REPS];
     double t_peer[MAX_REPS];
     double t_query[MAX_REPS];
     double t_win[MAX_REPS];

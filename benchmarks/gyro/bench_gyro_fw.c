@@ -47,31 +47,20 @@ static void query_block(void *arg)
     }
 }
 
-// The peer: zero-order hold, q <- exp(-w h) (x) q, renormalised every 16 samples.
+// The peer (bench_peer_step) over one block of samples.
 static double g_q_peer[4] = {1.0, 0.0, 0.0, 0.0};
 
 static void peer_block(void *arg)
 {
     (void)arg;
     for (uint32_t k = N_WARM; k < N_WARM + N_MEASURE; ++k) {
-        const double th[3] = {-g_v[k][0] * 0.01, -g_v[k][1] * 0.01, -g_v[k][2] * 0.01};
-        double dq[4];
-        double qn[4];
-        starcal_q_exp(th, dq);
-        starcal_q_mul(dq, g_q_peer, qn);
-        if ((k & 15u) == 15u) {
-            if (starcal_q_normalize(qn, g_q_peer) != STARCAL_OK) {
-                g_ok = 0;
-            }
-        } else {
-            for (int i = 0; i < 4; ++i) {
-                g_q_peer[i] = qn[i];
-            }
+        if (bench_peer_step(g_q_peer, g_v[k], k) != 0) {
+            g_ok = 0;
         }
     }
 }
 
-static starcal_window_star_t g_stars[15];
+static starcal_window_star_t g_stars[BENCH_N_STARS];
 static uint32_t g_frame;
 
 static void window_block(void *arg)
@@ -80,8 +69,8 @@ static void window_block(void *arg)
     const double q[4] = {1.0, 0.0, 0.0, 0.0};
     const double w[3] = {0.01, 0.0, -0.01};
     for (uint32_t i = 0; i < N_MEASURE; ++i) {
-        if (starcal_window_add_frame(&g_win, (int64_t)g_frame * 200000, q, w, g_stars, 15u) !=
-            STARCAL_OK) {
+        if (starcal_window_add_frame(&g_win, (int64_t)g_frame * 200000, q, w, g_stars,
+                                     BENCH_N_STARS) != STARCAL_OK) {
             g_ok = 0;
         }
         ++g_frame;
@@ -120,18 +109,7 @@ int main(void)
         (void)printf("icount: run QEMU with -icount shift=7\n");
         return 1;
     }
-    static const struct {
-        const char *name;
-        starcal_gyro_input_t input;
-        uint32_t stencil;
-    } cases[] = {
-        {"rate, stencil 6 (default)", STARCAL_GYRO_RATE, 6u},
-        {"rate, stencil 4", STARCAL_GYRO_RATE, 4u},
-        {"rate, stencil 2", STARCAL_GYRO_RATE, 2u},
-        {"increment, stencil 6", STARCAL_GYRO_INCREMENT, 6u},
-        {"increment, stencil 4", STARCAL_GYRO_INCREMENT, 4u},
-        {"increment, stencil 2", STARCAL_GYRO_INCREMENT, 2u},
-    };
+    const bench_case_t *cases = k_bench_cases;
     int repeatable = 1;
     for (uint32_t k = 0; k < N_TOTAL; ++k) {
         bench_sample(0, k, g_v[k]);
@@ -139,7 +117,7 @@ int main(void)
     const uint64_t peer = sc_icount_measure(peer_block, NULL) / N_MEASURE;
     (void)printf("m7 peer (zero-order hold: q_exp + q_mul per sample): %lu instructions/sample\n",
                  (unsigned long)peer);
-    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+    for (size_t c = 0; c < BENCH_N_CASES; ++c) {
         uint64_t again = 0;
         const uint64_t n = measure_case(cases[c].input, cases[c].stencil, &again);
         (void)printf("m7 gyro add, %-26s %lu instructions/sample (second block %lu), "
@@ -161,11 +139,7 @@ int main(void)
         starcal_window_init(&g_win, &wcfg) != STARCAL_OK) {
         g_ok = 0;
     }
-    for (int j = 0; j < 15; ++j) {
-        g_stars[j].u_px = 30.0 + 60.0 * j;
-        g_stars[j].v_px = 1000.0 - 55.0 * j;
-        g_stars[j].star = (uint16_t)(j * 11);
-    }
+    bench_stars(g_stars);
     const uint64_t nw = sc_icount_measure(window_block, NULL);
     (void)printf("m7 window add_frame with 15 star images: %lu instructions/frame\n",
                  (unsigned long)(nw / N_MEASURE));
