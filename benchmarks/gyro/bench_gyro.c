@@ -1,7 +1,7 @@
 // Host benchmark of lib/gyro and lib/window: ns per gyro sample (median of repeated
-// runs) for every input kind and stencil, against a zero-order-hold peer (one q_exp and
-// one q_mul per sample, the least any quaternion integrator does) timed in the same run;
-// ns per attitude query and per window frame; bytes per frame, per star image and the
+// runs) and the coning attitude error after 500 s for every input kind and stencil,
+// against a zero-order-hold peer (one q_exp and one q_mul per sample, the least any
+// quaternion integrator does) timed in the same run; ns per attitude query and per window frame; bytes per frame, per star image and the
 // window's RAM at the default capacity.
 // usage: bench_gyro [repetitions (default 11)]
 #define _POSIX_C_SOURCE 199309L
@@ -79,6 +79,39 @@ static double run_peer(void)
     const double t1 = now_s();
     g_sink = q[0];
     return (t1 - t0) * 1e9 / (double)N_SAMPLES;
+}
+
+// Attitude error [arcsec] after 500 s (50,001 samples) of the stream.
+static double accuracy_500s(starcal_gyro_input_t input, uint32_t stencil)
+{
+    starcal_gyro_config_t cfg;
+    if (starcal_gyro_config_default(&cfg) != STARCAL_OK) {
+        exit(1);
+    }
+    cfg.input = input;
+    cfg.stencil = stencil;
+    if (starcal_gyro_init(&g_gyro, &cfg) != STARCAL_OK) {
+        exit(1);
+    }
+    const double(*src)[3] = input == STARCAL_GYRO_RATE ? g_rate : g_inc;
+    for (uint32_t k = 0; k <= 50000u; ++k) {
+        if (starcal_gyro_add(&g_gyro, (int64_t)k * BENCH_STEP_US, src[k]) != STARCAL_OK) {
+            exit(1);
+        }
+    }
+    double q[4];
+    double qt[4];
+    double qtc[4];
+    double e[4];
+    double th[3];
+    if (starcal_gyro_attitude_at(&g_gyro, 500000000, 0.0, q, NULL) != STARCAL_OK) {
+        exit(1);
+    }
+    bench_truth(500.0, qt);
+    starcal_q_conj(qt, qtc);
+    starcal_q_mul(q, qtc, e);
+    starcal_q_log(e, th);
+    return starcal_v3_norm(th) / STARCAL_RAD_PER_ARCSEC;
 }
 
 // ns per attitude query (after a full stream in the gyro), queries spread over the span.
@@ -163,8 +196,10 @@ int main(int argc, char **argv)
     (void)printf("peer (zero-order hold: q_exp + q_mul per sample): %.1f ns/sample\n",
                  median(t_peer, reps));
     for (int c = 0; c < n_cases; ++c) {
-        (void)printf("gyro add, %-26s %.1f ns/sample  (%.2f x peer, paired)\n", cases[c].name,
-                     median(t_case[c], reps), median(ratio[c], reps));
+        (void)printf("gyro add, %-26s %.1f ns/sample  (%.2f x peer, paired); coning error "
+                     "after 500 s %.3g arcsec\n",
+                     cases[c].name, median(t_case[c], reps), median(ratio[c], reps),
+                     accuracy_500s(cases[c].input, cases[c].stencil));
     }
     (void)printf("gyro attitude_at query (rate, stencil 6): %.1f ns/query\n",
                  median(t_query, reps));

@@ -33,6 +33,18 @@ static inline void bench_sample(int inc, uint32_t k, double v[3])
     }
 }
 
+// Exact q_{G(t) G(0)} of the coning motion: q_IG(t) = (cos(b/2), sin(b/2) cos(Wt),
+// sin(b/2) sin(Wt), 0), q_{G_t G_0} = q_IG(t)* (x) q_IG(0).
+static inline void bench_truth(double t, double q[4])
+{
+    const double b = BENCH_PI / 180.0;
+    const double om = 2.0 * BENCH_PI;
+    const double q_t_c[4] = {cos(0.5 * b), -sin(0.5 * b) * cos(om * t),
+                             -sin(0.5 * b) * sin(om * t), 0.0};
+    const double q_0[4] = {cos(0.5 * b), sin(0.5 * b), 0.0, 0.0};
+    starcal_q_mul(q_t_c, q_0, q);
+}
+
 // The peer: zero-order hold, q <- exp(-w h) (x) q for rate w over h = 10 ms,
 // renormalised every 16 samples (k is the sample index). Returns 0 on success.
 static inline int bench_peer_step(double q[4], const double w[3], uint32_t k)

@@ -24,14 +24,15 @@
  * φ(σ) = α(σ) + ½ ∫ α×w dt
  *      = h Σ a_i σ^{i+1}/(i+1) + (h²/2) Σ_{i<j} (a_i×a_j)(1/(i+1) - 1/(j+1)) σ^{i+j+2}/(i+j+2)
  * ```
- * (the φ×(φ×w) and second Picard terms cancel at O(h⁴) and are O(|w|²|ẇ|h⁵) after) and
+ * (the φ×(φ×w)/12 term and the next Picard term cancel at their leading order, h⁴) and
  * `q_{G(t_n+σh) G_ref} = exp(-φ(σ)) ⊗ q_{G(t_n) G_ref}` (starcal_q_exp convention,
  * exp(θ) = (cos(|θ|/2), sin(|θ|/2) θ/|θ|)). The same polynomial and formula with σ < 1
  * give the attitude between samples, so interpolation has the integrator's order.
  * With a stencil of 2 (w linear between rate samples; for increments w constant, no
- * coning term) the global error is O(h²); with 4, O(h⁴); with 6 (default), O(h⁶): for a
- * 1° half-cone coning motion at 1 Hz sampled at 100 Hz the default drifts about 4e-6″
- * per second (benchmarks/gyro/RESULTS.md). For increments the stencil-4 step is the
+ * coning term) the global error is O(h²); with 4, O(h⁴); with 6 (default), O(h⁶)
+ * (measured by step halving in tests/gyro/test_gyro.c): for a 1° half-cone coning motion
+ * at 1 Hz sampled at 100 Hz the default is off by 3.8e-5″ after 500 s, stencil 4 by
+ * 0.047″, stencil 2 by 65″ (benchmarks/gyro/RESULTS.md). For increments the stencil-4 step is the
  * polynomial form of the classical multi-sample coning compensation; the increment over
  * the interval is reproduced exactly (φ(1) = Δθ + coning term).
  *
