@@ -35,8 +35,8 @@
 #endif
 
 /** Gyro samples kept for queries (64 bytes each; 128 = 1.28 s at 100 Hz): a frame's
- * attitude can be asked for while its time is within the newest HISTORY - 6 samples;
- * 16..65536. */
+ * attitude can be asked for while its time is within the newest HISTORY - stencil/2 + 1
+ * samples (126 at the default stencil 6); 16..65536. */
 #ifndef STARCAL_GYRO_HISTORY
 #define STARCAL_GYRO_HISTORY 128
 #endif

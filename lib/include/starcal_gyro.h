@@ -38,17 +38,22 @@
  *
  * Latency: the attitude at stamps up to the L-th newest sample is final; the last L
  * intervals are evaluated provisionally with a one-sided stencil and become final when
- * L more samples arrive. Wait L samples past a frame time for the final value.
+ * L more samples arrive (at a segment's start, once `stencil` samples exist). Wait until
+ * a frame time is <= the final time of starcal_gyro_span() for the final value.
  *
  * Segments and statuses. Samples form a segment while each is strictly after the
- * previous one and the interval is <= max_gap_s. A gap (accepted sample, integration
- * restarted: STARCAL_ERR_GYRO_GAP) or a saturated sample (refused, segment ended:
- * STARCAL_ERR_GYRO_SATURATED) breaks the segment: attitudes are then relative to the new
- * segment's first sample and the segment counter increments; attitudes from different
- * segments cannot be related (close the correlation window). A duplicate or earlier stamp
- * (STARCAL_ERR_GYRO_TIME) or a NaN/Inf value (STARCAL_ERR_NONFINITE) refuses the sample;
- * for rate input the segment continues (a skipped rate sample only widens the interval),
- * for increment input the segment is ended too (the angle it carried is lost).
+ * previous one and the interval is <= max_gap_s. A sample after a longer gap
+ * (STARCAL_ERR_GYRO_GAP) or a saturated sample (STARCAL_ERR_GYRO_SATURATED) is refused
+ * and ENDS the segment: the ended segment stays readable (queries, span, prediction, its
+ * last intervals now evaluated as final with one-sided stencils) so that the frames it
+ * covers can still be read, and the next accepted sample starts a new segment (re-submit
+ * the gap sample to start it there): attitudes are then relative to the new segment's
+ * first sample and the segment counter increments. Attitudes from different segments
+ * cannot be related: close the correlation window (STARCAL_WINDOW_CLOSED_GYRO_GAP).
+ * A duplicate or earlier stamp (STARCAL_ERR_GYRO_TIME) or a NaN/Inf value
+ * (STARCAL_ERR_NONFINITE) refuses the sample; for rate input the segment continues (a
+ * skipped rate sample only widens the interval, and the gap rule applies to it), for
+ * increment input the segment is ended too (the angle it carried is lost).
  * A refused sample never changes any attitude already computed.
  *
  * Times: samples are stamped on the gyro clock [us]; queries take camera time [us] and
@@ -155,11 +160,12 @@ STARCAL_WUR starcal_status_t starcal_gyro_init(starcal_gyro_t *g,
  * @param g initialised context.
  * @param t_us gyro-clock stamp [us].
  * @param v rate [rad/s] or increment [rad] in G (per cfg.input), non-NULL.
- * @return STARCAL_OK (taken);
- *   STARCAL_ERR_GYRO_GAP (taken, but more than max_gap_s after the previous sample: a
- *   new segment starts with this sample and the earlier history is dropped);
- *   STARCAL_ERR_GYRO_SATURATED (refused; the segment is ended, the next sample starts a
- *   new one);
+ * @return STARCAL_OK (taken; if the previous segment had ended, this sample starts a
+ *   new one and the old history is dropped);
+ *   STARCAL_ERR_GYRO_GAP (refused: more than max_gap_s after the previous sample; the
+ *   segment is ended and stays readable; re-submit the sample to start the new segment);
+ *   STARCAL_ERR_GYRO_SATURATED (refused: a |component| above saturation_rad_s; the
+ *   segment is ended, the next sample starts a new one);
  *   STARCAL_ERR_GYRO_TIME (refused: stamp not after the previous one; increments: the
  *   segment is ended);
  *   STARCAL_ERR_NONFINITE (refused: NaN/Inf value; increments: the segment is ended);
