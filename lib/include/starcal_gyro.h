@@ -76,6 +76,10 @@
 extern "C" {
 #endif
 
+/** Largest |time| accepted for a stamp or a query [us] (2^62 us, 146,000 years): any
+ * difference of two such times fits in int64. */
+#define STARCAL_GYRO_MAX_ABS_TIME_US ((int64_t)1 << 62)
+
 /** What a sample holds. */
 typedef enum starcal_gyro_input {
     STARCAL_GYRO_RATE = 0,     /**< angular rate w_G at the stamp [rad/s] (gyro.csv) */
@@ -169,7 +173,8 @@ STARCAL_WUR starcal_status_t starcal_gyro_init(starcal_gyro_t *g,
  *   STARCAL_ERR_GYRO_TIME (refused: stamp not after the previous one; increments: the
  *   segment is ended);
  *   STARCAL_ERR_NONFINITE (refused: NaN/Inf value; increments: the segment is ended);
- *   STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT.
+ *   STARCAL_ERR_RANGE (refused: |t_us| >= STARCAL_GYRO_MAX_ABS_TIME_US; increments: the
+ *   segment is ended); STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT.
  *   The first sample of every segment only sets its time origin (an increment's angle
  *   over the preceding unknown interval is not used).
  */
@@ -185,8 +190,8 @@ STARCAL_WUR starcal_status_t starcal_gyro_add(starcal_gyro_t *g, int64_t t_us,
  * @param w_g_rad_s NULL or output: the model rate w_G at t [rad/s] (bias-corrected).
  * @return STARCAL_OK; STARCAL_ERR_GYRO_OUT_OF_SPAN (t before the oldest sample whose
  *   stencil is still in the history, or after the newest sample, or no segment with two
- *   samples); STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_RANGE,
- *   STARCAL_ERR_NONFINITE.
+ *   samples); STARCAL_ERR_RANGE (|dt_s| > 1, |t_cam_us| >= STARCAL_GYRO_MAX_ABS_TIME_US);
+ *   STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_NONFINITE.
  */
 STARCAL_WUR starcal_status_t starcal_gyro_attitude_at(const starcal_gyro_t *g, int64_t t_cam_us,
                                                       double dt_s, double q_g_gref[4],

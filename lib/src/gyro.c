@@ -19,6 +19,12 @@ static int is_init(const starcal_gyro_t *g)
     return g != NULL && g->magic == GYRO_MAGIC;
 }
 
+// Times within +-2^62 us keep every difference of two of them inside int64.
+static int time_ok(int64_t t_us)
+{
+    return t_us > -STARCAL_GYRO_MAX_ABS_TIME_US && t_us < STARCAL_GYRO_MAX_ABS_TIME_US;
+}
+
 starcal_status_t starcal_gyro_config_default(starcal_gyro_config_t *cfg)
 {
     if (cfg == NULL) {
@@ -347,6 +353,9 @@ starcal_status_t starcal_gyro_add(starcal_gyro_t *g, int64_t t_us, const double 
     }
     const int inc = g->cfg.input == STARCAL_GYRO_INCREMENT;
     const int in_segment = !g->broken && g->n_total > 0u;
+    if (!time_ok(t_us)) {
+        return refuse(g, STARCAL_ERR_RANGE, inc && in_segment);
+    }
     for (int ax = 0; ax < 3; ++ax) {
         if (!isfinite(v[ax])) {
             return refuse(g, STARCAL_ERR_NONFINITE, inc && in_segment);
@@ -358,8 +367,7 @@ starcal_status_t starcal_gyro_add(starcal_gyro_t *g, int64_t t_us, const double 
         if (t_us <= t_prev) {
             return refuse(g, STARCAL_ERR_GYRO_TIME, inc);
         }
-        // Compare in double seconds; (t - t_prev) > 0 fits unless the clock wraps.
-        h = (double)(t_us - t_prev) * US_TO_S;
+        h = (double)(t_us - t_prev) * US_TO_S; // both within +-2^62: no overflow
         if (!(h <= g->cfg.max_gap_s)) {
             return refuse(g, STARCAL_ERR_GYRO_GAP, 1);
         }
@@ -454,7 +462,7 @@ starcal_status_t starcal_gyro_attitude_at(const starcal_gyro_t *g, int64_t t_cam
     if (!isfinite(dt_s)) {
         return STARCAL_ERR_NONFINITE;
     }
-    if (fabs(dt_s) > MAX_QUERY_DT_S) {
+    if (fabs(dt_s) > MAX_QUERY_DT_S || !time_ok(t_cam_us)) {
         return STARCAL_ERR_RANGE;
     }
     if (g->n_total < 2u) {
@@ -508,7 +516,7 @@ starcal_status_t starcal_gyro_predict(const starcal_gyro_t *g, int64_t t_from_ca
     if (!is_init(g)) {
         return STARCAL_ERR_NOT_INIT;
     }
-    if (t_to_cam_us < t_from_cam_us) {
+    if (t_to_cam_us < t_from_cam_us || !time_ok(t_to_cam_us)) {
         return STARCAL_ERR_RANGE;
     }
     double q_from[4];

@@ -354,6 +354,10 @@ static void test_bad_rate_samples(void **state)
     assert_int_equal(starcal_gyro_add(&g_gyro, 1000000, ok), STARCAL_ERR_GYRO_TIME); // duplicate
     assert_int_equal(starcal_gyro_add(&g_gyro, 990000, ok), STARCAL_ERR_GYRO_TIME);  // earlier
     assert_int_equal(starcal_gyro_add(&g_gyro, 1010000, NULL), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_gyro_add(&g_gyro, INT64_MAX, ok), STARCAL_ERR_RANGE);
+    double q_far[4];
+    assert_int_equal(starcal_gyro_attitude_at(&g_gyro, INT64_MIN, 0.0, q_far, NULL),
+                     STARCAL_ERR_RANGE);
     // Refused samples change nothing but the refusal counter.
     g_copy.n_refused = g_gyro.n_refused;
     assert_memory_equal(&g_copy, &g_gyro, sizeof g_gyro);
