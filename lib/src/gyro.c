@@ -164,8 +164,8 @@ static void rate_model(const starcal_gyro_t *g, uint64_t n, uint64_t lo, uint64_
     STARCAL_ASSERT(m >= 2u && m <= MAX_STENCIL && n >= lo && n < hi);
     const int64_t tn = node(g, n)->t_us;
     const double h = (double)(node(g, n + 1u)->t_us - tn) * US_TO_S;
-    double s[MAX_STENCIL];
-    double c[MAX_STENCIL][3];
+    double s[MAX_STENCIL] = {0.0};
+    double c[MAX_STENCIL][3] = {{0.0}};
     for (uint32_t k = 0; k < m; ++k) {
         const starcal_gyro_node_t *nd = node(g, lo + k);
         s[k] = (double)(nd->t_us - tn) * US_TO_S / h;

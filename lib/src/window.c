@@ -231,9 +231,10 @@ starcal_status_t starcal_window_add_frame(starcal_window_t *win, int64_t t_us,
     rec->first_obs = win->n_obs;
     rec->n_obs = (uint16_t)n_stars;
     for (int i = 0; i < 3; ++i) {
-        rec->w_q[i] = (w_g_rad_s == NULL)
-                          ? (int16_t)0
-                          : quantise_rate(w_g_rad_s[i], win->cfg.rate_full_scale_rad_s);
+        rec->w_q[i] = 0;
+        if (w_g_rad_s != NULL) {
+            rec->w_q[i] = quantise_rate(w_g_rad_s[i], win->cfg.rate_full_scale_rad_s);
+        }
     }
     for (uint32_t j = 0; j < n_stars; ++j) {
         starcal_window_obs_t *o = &win->obs[win->n_obs + j];
