@@ -4,15 +4,18 @@
 
 #include <string.h>
 
+#include "starcal_gyro.h"
 #include "starcal_math.h"
 #include "starcal_window.h"
 
 #define TOL_Q 1e-15          // quaternion products of unit quaternions, a few ulps
 #define TOL_PX_FLOAT 6.2e-5  // float storage of a pixel coordinate below 1024 px
 #define FRAME_DT_US 200000   // 5 Hz
+#define TOL_GYRO_Q 1e-13     // constant-rate gyro attitude after 3 s: rounding only
 
 static starcal_window_t g_win;
 static starcal_window_t g_copy;
+static starcal_gyro_t g_gyro;
 
 static void init_default(starcal_window_t *win)
 {
@@ -182,6 +185,24 @@ static void test_duration_limit_exact(void **state)
     // Only the close reason changed.
     g_copy.reason = STARCAL_WINDOW_CLOSED_DURATION;
     assert_memory_equal(&g_copy, &g_win, sizeof g_win);
+}
+
+static void test_default_duration_500s(void **state)
+{
+    (void)state;
+    // Default limit: frames 1 s apart from 0 to exactly 500 s are all taken.
+    init_default(&g_win);
+    const double q[4] = {1.0, 0.0, 0.0, 0.0};
+    for (int64_t k = 0; k <= 500; ++k) {
+        assert_int_equal(starcal_window_add_frame(&g_win, k * 1000000, q, NULL, NULL, 0u),
+                         STARCAL_OK);
+    }
+    assert_int_equal(starcal_window_close_reason(&g_win), STARCAL_WINDOW_OPEN);
+    assert_true(starcal_window_duration_us(&g_win) == 500000000);
+    assert_int_equal(starcal_window_add_frame(&g_win, 500000001, q, NULL, NULL, 0u),
+                     STARCAL_ERR_WINDOW_FULL);
+    assert_int_equal(starcal_window_close_reason(&g_win), STARCAL_WINDOW_CLOSED_DURATION);
+    assert_int_equal((int)starcal_window_n_frames(&g_win), 501);
 }
 
 static void test_bad_frames_refused_whole(void **state)
@@ -378,6 +399,71 @@ static void test_row_attitude(void **state)
                      STARCAL_ERR_NONFINITE);
 }
 
+// The pipeline of a correlation window: gyro samples in, frames added at their final
+// gyro attitude. Bad gyro samples (NaN, duplicate, saturated) and a gap never touch the
+// frames already in the window; the gap closes it (broken, not bridged).
+static void test_gyro_faults_never_corrupt_window(void **state)
+{
+    (void)state;
+    starcal_gyro_config_t gcfg;
+    assert_int_equal(starcal_gyro_config_default(&gcfg), STARCAL_OK);
+    assert_int_equal(starcal_gyro_init(&g_gyro, &gcfg), STARCAL_OK);
+    init_default(&g_win);
+    const double w[3] = {0.01, -0.02, 0.015};
+    starcal_window_star_t s[15];
+    int64_t next_frame_us = 50000;
+    uint32_t k_frame = 0u;
+    for (int64_t k = 0; k <= 300; ++k) { // 3 s at 100 Hz
+        assert_int_equal(starcal_gyro_add(&g_gyro, k * 10000, w), STARCAL_OK);
+        int64_t t_final = 0;
+        if (starcal_gyro_span(&g_gyro, NULL, &t_final, NULL) != STARCAL_OK) {
+            continue;
+        }
+        while (next_frame_us <= t_final) {
+            double q[4];
+            double wq[3];
+            assert_int_equal(starcal_gyro_attitude_at(&g_gyro, next_frame_us, 0.0, q, wq),
+                             STARCAL_OK);
+            make_stars(s, 15u, k_frame);
+            assert_int_equal(starcal_window_add_frame(&g_win, next_frame_us, q, wq, s, 15u),
+                             STARCAL_OK);
+            ++k_frame;
+            next_frame_us += FRAME_DT_US;
+        }
+    }
+    assert_int_equal((int)starcal_window_n_frames(&g_win), 15);
+    memcpy(&g_copy, &g_win, sizeof g_win);
+    const double nan_w[3] = {NAN, 0.0, 0.0};
+    const double sat_w[3] = {0.0, 0.0, 50.0};
+    assert_int_equal(starcal_gyro_add(&g_gyro, 3010000, nan_w), STARCAL_ERR_NONFINITE);
+    assert_int_equal(starcal_gyro_add(&g_gyro, 3000000, w), STARCAL_ERR_GYRO_TIME);
+    assert_int_equal(starcal_gyro_add(&g_gyro, 2990000, w), STARCAL_ERR_GYRO_TIME);
+    assert_int_equal(starcal_gyro_add(&g_gyro, 3010000, w), STARCAL_OK);
+    assert_int_equal(starcal_gyro_add(&g_gyro, 3020000, sat_w), STARCAL_ERR_GYRO_SATURATED);
+    // The ended segment ends at its last sample, 3.01 s: later times are not covered.
+    double q[4];
+    assert_int_equal(starcal_gyro_attitude_at(&g_gyro, 3050000, 0.0, q, NULL),
+                     STARCAL_ERR_GYRO_OUT_OF_SPAN);
+    // A gap after the restart: the caller closes the window for the gyro break.
+    assert_int_equal(starcal_gyro_add(&g_gyro, 3030000, w), STARCAL_OK);
+    assert_int_equal((int)starcal_gyro_segment(&g_gyro), 1);
+    assert_int_equal(starcal_gyro_add(&g_gyro, 4030000, w), STARCAL_ERR_GYRO_GAP);
+    assert_int_equal(starcal_window_close(&g_win, STARCAL_WINDOW_CLOSED_GYRO_GAP), STARCAL_OK);
+    // Nothing in the window moved but its close reason.
+    g_copy.reason = STARCAL_WINDOW_CLOSED_GYRO_GAP;
+    assert_memory_equal(&g_copy, &g_win, sizeof g_win);
+    // Its frames still hold exp(-w (t_k - t_0)) relative to frame 0.
+    for (uint32_t k = 0; k < starcal_window_n_frames(&g_win); ++k) {
+        starcal_window_frame_t f;
+        assert_int_equal(starcal_window_frame(&g_win, k, &f), STARCAL_OK);
+        double qt[4];
+        const_rate_q(w, (double)(f.t_us - 50000) * 1e-6, qt);
+        for (int i = 0; i < 4; ++i) {
+            SC_ASSERT_NEAR(f.q_gk_g0[i], qt[i], TOL_GYRO_Q);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -386,9 +472,11 @@ int main(void)
         cmocka_unit_test(test_frame_capacity_exact),
         cmocka_unit_test(test_obs_capacity_exact),
         cmocka_unit_test(test_duration_limit_exact),
+        cmocka_unit_test(test_default_duration_500s),
         cmocka_unit_test(test_bad_frames_refused_whole),
         cmocka_unit_test(test_contents_and_rereferencing),
         cmocka_unit_test(test_row_attitude),
+        cmocka_unit_test(test_gyro_faults_never_corrupt_window),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
