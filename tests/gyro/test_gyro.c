@@ -12,6 +12,8 @@
 #define TOL_ORDER 0.35        // measured order log2(e(h)/e(h/2)) vs the stencil's order
 #define TOL_EXACT_RAD 1e-12   // identical computations / exact reproductions
 #define TOL_SIGMA_REL 0.15    // Monte-Carlo sigma (200 trials) vs predicted sigma
+#define TOL_RATE_MODEL 1e-8   // model rate between samples vs truth [rad/s] (6-point fit)
+#define TOL_FORMULA 1e-15     // a closed-form sigma or time recomputed in the test
 #define ARCSEC (STARCAL_PI / 648000.0)
 
 #define CONE_BETA_RAD (STARCAL_PI / 180.0) // 1 deg half-cone angle
@@ -275,7 +277,7 @@ static void test_time_offset_and_rows(void **state)
         truth_w(&k_cone, t_g, wt);
         assert_true(q_err_rad(q, qt) <= TOL_ATT_ARCSEC * ARCSEC);
         for (int ax = 0; ax < 3; ++ax) {
-            SC_ASSERT_NEAR(w[ax], wt[ax], 1e-8);
+            SC_ASSERT_NEAR(w[ax], wt[ax], TOL_RATE_MODEL);
         }
     }
     // Span in camera time.
@@ -515,7 +517,7 @@ static void test_prediction_constant_rate(void **state)
     // Next frame 0.2 s after the last one at 0.9 s: 0.1 s beyond the newest sample.
     starcal_gyro_prediction_t p;
     assert_int_equal(starcal_gyro_predict(&g_gyro, 900000, 1100000, &p), STARCAL_OK);
-    SC_ASSERT_NEAR(p.extrapolated_s, 0.1, 1e-12);
+    SC_ASSERT_NEAR(p.extrapolated_s, 0.1, TOL_FORMULA);
     double qt[4];
     truth_q(&k_const, 1.1, qt);
     assert_true(q_err_rad(p.q_g_gref, qt) <= TOL_EXACT_RAD);
@@ -526,11 +528,11 @@ static void test_prediction_constant_rate(void **state)
     const double a = cfg.arw_rad_rt_s;
     const double b = cfg.bias_sigma_rad_s;
     const double expect = sqrt(a * a * 0.2 + b * b * 0.04 + a * a / 0.01 * 0.01);
-    SC_ASSERT_NEAR(p.sigma_rad, expect, 1e-15);
+    SC_ASSERT_NEAR(p.sigma_rad, expect, TOL_FORMULA);
     // Inside the span: no extrapolation term.
     assert_int_equal(starcal_gyro_predict(&g_gyro, 200000, 800000, &p), STARCAL_OK);
     SC_ASSERT_NEAR(p.extrapolated_s, 0.0, 0.0);
-    SC_ASSERT_NEAR(p.sigma_rad, sqrt(a * a * 0.6 + b * b * 0.36), 1e-15);
+    SC_ASSERT_NEAR(p.sigma_rad, sqrt(a * a * 0.6 + b * b * 0.36), TOL_FORMULA);
     assert_int_equal(starcal_gyro_predict(&g_gyro, 800000, 200000, &p), STARCAL_ERR_RANGE);
     assert_int_equal(starcal_gyro_predict(&g_gyro, 800000, 20000000, &p), STARCAL_ERR_RANGE);
 }

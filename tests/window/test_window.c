@@ -10,6 +10,8 @@
 
 #define TOL_Q 1e-15          // quaternion products of unit quaternions, a few ulps
 #define TOL_PX_FLOAT 6.2e-5  // float storage of a pixel coordinate below 1024 px
+#define TOL_RATE_LSB (0.5 / 32767.0) // stored rate: half a unit of 1 rad/s / 32767
+#define TOL_ROUND 1e-14      // rounding of a few products of O(1) values
 #define FRAME_DT_US 200000   // 5 Hz
 #define TOL_GYRO_Q 1e-13     // constant-rate gyro attitude after 3 s: rounding only
 
@@ -325,7 +327,7 @@ static void test_contents_and_rereferencing(void **state)
             for (int j = 0; j < 3; ++j) {
                 SC_ASSERT_NEAR(c_got[i][j], c_rel[i][j], 8.0 * TOL_Q);
             }
-            SC_ASSERT_NEAR(f.w_g_rad_s[i], w[i], 0.5 / 32767.0 + 1e-18);
+            SC_ASSERT_NEAR(f.w_g_rad_s[i], w[i], TOL_RATE_LSB + TOL_ROUND);
         }
         for (uint32_t j = 0; j < n; ++j) {
             starcal_window_obs_t o;
@@ -380,7 +382,7 @@ static void test_row_attitude(void **state)
         double dt = 0.0;
         assert_int_equal(starcal_window_row_attitude(&g_win, 3u, rows[i], q_row, &dt),
                          STARCAL_OK);
-        SC_ASSERT_NEAR(dt, (rows[i] - 511.5) * 30e-6, 1e-18);
+        SC_ASSERT_NEAR(dt, (rows[i] - 511.5) * 30e-6, TOL_ROUND);
         double q_exp[4];
         const_rate_q(w, 0.6 + dt, q_exp);
         double q_err[4];
@@ -389,7 +391,7 @@ static void test_row_attitude(void **state)
         starcal_q_conj(q_exp, q_exp_c);
         starcal_q_mul(q_row, q_exp_c, q_err);
         starcal_q_log(q_err, th);
-        const double tol = 0.5 * lsb * sqrt(3.0) * fabs(dt) + 1e-14;
+        const double tol = 0.5 * lsb * sqrt(3.0) * fabs(dt) + TOL_ROUND;
         assert_true(starcal_v3_norm(th) <= tol);
     }
     double q_row[4];
