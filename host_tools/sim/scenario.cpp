@@ -333,7 +333,6 @@ Scenario parse_scenario(const std::string &text, const std::string &source)
         ImageSpec &is = sc.images;
         is.enabled = im.boolean("enabled", true);
         is.psf_sigma_px = im.num("psf_sigma_px", is.psf_sigma_px, 0.3, 50.0);
-        is.flux0_e_s = im.num("flux0_e_s", is.flux0_e_s, 0.0, 1e15);
         is.sky_e_px_s = im.num("sky_e_px_s", is.sky_e_px_s, 0.0, 1e9);
         is.read_noise_e = im.num("read_noise_e", is.read_noise_e, 0.0, 1e6);
         is.gain_e_dn = im.num("gain_e_dn", is.gain_e_dn, 1e-6, 1e6);

@@ -79,7 +79,6 @@ struct TableSpec {
 struct ImageSpec {
     bool enabled = false;
     double psf_sigma_px = 1.0;
-    double flux0_e_s = 1.2e7;       // photo-electrons per second for Hp = 0
     double sky_e_px_s = 200.0;      // sky background [e-/px/s]
     double read_noise_e = 10.0;
     double gain_e_dn = 2.0;         // electrons per DN

@@ -316,7 +316,7 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
                 if (st.u_i.dot(z_i) < cos_cone && sc.mode != AttitudeMode::Table) continue;
                 RenderStar r;
                 if (!track_of(st.u_i, r.track)) continue;
-                r.electrons = sc.images.flux0_e_s * ss.exposure_s *
+                r.electrons = sc.flux0_e_s * ss.exposure_s *
                               std::pow(10.0, -0.4 * st.hp_mag);
                 rs.push_back(std::move(r));
             }

@@ -2,7 +2,7 @@
 # formula, gyro integration and noise statistics, rendered frames, and the comparison
 # with the independent simulator's samples.
 if(TARGET starcal_host AND TARGET starcal_catgen)
-  set(_sim_tests test_sim_geometry test_sim_gyro)
+  set(_sim_tests test_sim_geometry test_sim_gyro test_sim_render)
   # Samples of the independent simulator (../shared/samples beside the main repo).
   set(STARCAL_SAMPLES_DIR "" CACHE PATH "directory holding paper_sample/ and lis_sample/")
   if(NOT STARCAL_SAMPLES_DIR)
