@@ -26,3 +26,11 @@ if(TARGET starcal_host AND TARGET starcal_catgen)
       STARCAL_SAMPLES_DIR="${STARCAL_SAMPLES_DIR}")
   endforeach()
 endif()
+
+if(TARGET starcal_host AND TARGET starcal_cli)
+  starcal_host_test(test_sim_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_sim_cli.cpp
+    LIBS starcal_host LABELS "sim;cli")
+  target_include_directories(test_sim_cli PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+  target_compile_definitions(test_sim_cli PRIVATE STARCAL_CLI_PATH="$<TARGET_FILE:starcal_cli>")
+  add_dependencies(test_sim_cli starcal_cli)
+endif()
