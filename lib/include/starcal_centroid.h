@@ -79,7 +79,9 @@ typedef struct starcal_frame_view {
 
 /** Configuration; starcal_centroid_config_default() fills the documented defaults. */
 typedef struct starcal_centroid_config {
-    uint16_t tile_px;        /**< background tile side [px], 4..512; default 64 */
+    uint16_t tile_px;        /**< background tile side [px], 4..512; default 64. When a
+                                  frame needs more than STARCAL_CENTROID_MAX_TILES tiles,
+                                  tile and step are doubled until it fits */
     uint16_t sample_step_px; /**< background subsampling step [px], 1..16, and
                                   (tile_px/step)^2 <= STARCAL_CENTROID_MAX_TILE_SAMPLES;
                                   default 4 */
@@ -98,7 +100,9 @@ typedef struct starcal_centroid_config {
                                   (0 disables); default 0.12 (a Gaussian of sigma 0.45 px
                                   has 0.12) */
     float max_elongation;    /**< trail test: axis ratio of the second moments (with the
-                                  1/12 px^2 pixel term), > 1; default 3.0 */
+                                  1/12 px^2 pixel term), > 1; default 3.0. An elongated
+                                  region with two peaks separated by a clear dip is a
+                                  blend (kept, BLENDED), not a trail */
     uint32_t trail_min_pixels; /**< the trail test applies from this many pixels; 3 */
     starcal_centroid_method_t method; /**< reported position; default GAUSS_FIT */
     uint16_t fit_half_px;    /**< refinement window half-size [px], 2..
@@ -113,11 +117,13 @@ typedef struct starcal_centroid_config {
     float min_box_snr;       /**< the 3x3 sum above background around the peak over
                                   3 noise sigma must reach this, else the candidate is
                                   rejected as FAINT (a lone noise pixel); 0..1000
-                                  (0 disables); default 3.5 */
+                                  (0 disables); default 5 (a lone noise pixel at
+                                  a 5-sigma threshold reaches it with p ~ 2e-4; a star
+                                  of SNR 10 and sigma 0.6-1.5 px has ~ 9.5) */
 } starcal_centroid_config_t;
 
 /** One accepted spot with everything centroiding knows about it. */
-typedef struct starcal_centroid_spot {
+typedef struct starcal_centroid_spot_info {
     starcal_spot_t spot; /**< position (refined by `method`), flux, peak, n_pix, flags */
     float u_mean_px;     /**< baseline thresholded centre of gravity, column [px] */
     float v_mean_px;     /**< baseline thresholded centre of gravity, row [px] */
@@ -127,8 +133,16 @@ typedef struct starcal_centroid_spot {
     float sigma_px;      /**< PSF sigma: fitted (GAUSS_FIT) or windowed size; 0 for MEAN */
     float elongation;    /**< second-moment axis ratio of the on-pixels, >= 1 */
     uint16_t x_min, x_max, y_min, y_max; /**< bounding box of the on-pixels [px] */
+    uint16_t peak_x, peak_y; /**< brightest pixel of the spot (defects excluded) [px] */
     uint8_t method;      /**< starcal_centroid_method_t actually used (after fallback) */
     uint8_t n_peaks;     /**< significant local maxima (>= 2 when BLENDED) */
+    uint8_t has_defect;  /**< 1: a sharp defect pixel (hot pixel / cosmic hit) on the
+                              star was excluded (STARCAL_SPOT_DEFECT) */
+    uint16_t defect_x, defect_y; /**< that pixel [px] */
+    uint8_t split;       /**< 1: deblended from a region with several peaks; the pixels
+                              nearer to the neighbour peak (other_x, other_y) were
+                              excluded from the refinement (also BLENDED) */
+    uint16_t other_x, other_y; /**< the nearest neighbour peak of a split spot [px] */
 } starcal_centroid_spot_t;
 
 /** One rejected candidate and why. */
@@ -170,9 +184,9 @@ typedef struct starcal_centroid_region {
 } starcal_centroid_region_t;
 
 /** A run of on-pixels in a row, with its region label. */
-typedef struct starcal_centroid_run {
+typedef struct starcal_centroid_segment {
     uint16_t x0, x1, label;
-} starcal_centroid_run_t;
+} starcal_centroid_segment_t;
 /** @endcond */
 
 /**
@@ -185,6 +199,7 @@ typedef struct starcal_centroid_ctx {
     /* per-frame */
     starcal_frame_view_t frame;
     uint32_t sat_adu;
+    uint32_t tile_px, step_px; /* effective tile side and sampling step */
     uint32_t tiles_x, tiles_y;
     float tile_bg[STARCAL_CENTROID_MAX_TILES];
     float tile_noise[STARCAL_CENTROID_MAX_TILES];
@@ -198,8 +213,8 @@ typedef struct starcal_centroid_ctx {
     uint32_t n_free;
     uint16_t aliases[STARCAL_CENTROID_MAX_LABELS];
     uint32_t n_aliases;
-    starcal_centroid_run_t runs_a[STARCAL_CENTROID_MAX_RUNS];
-    starcal_centroid_run_t runs_b[STARCAL_CENTROID_MAX_RUNS];
+    starcal_centroid_segment_t runs_a[STARCAL_CENTROID_MAX_RUNS];
+    starcal_centroid_segment_t runs_b[STARCAL_CENTROID_MAX_RUNS];
     starcal_centroid_spot_t spots[STARCAL_MAX_SPOTS];
     float spot_key[STARCAL_MAX_SPOTS];
     starcal_centroid_reject_t rejects[STARCAL_CENTROID_MAX_REJECTED];
@@ -235,8 +250,9 @@ STARCAL_WUR starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
  * @return STARCAL_OK (also with zero spots); STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT;
  *         STARCAL_ERR_CENTROID_FRAME (no or two data pointers, size 0 or above
  *         STARCAL_CENTROID_MAX_DIM, stride < width, bit depth outside 8..16 or not
- *         matching the pointer); STARCAL_ERR_CAPACITY (more background tiles than
- *         STARCAL_CENTROID_MAX_TILES: use a larger tile_px).
+ *         matching the pointer); STARCAL_ERR_CAPACITY (the tile grid does not fit
+ *         STARCAL_CENTROID_MAX_TILES even with tiles enlarged 2^16 times; unreachable
+ *         for frames within STARCAL_CENTROID_MAX_DIM).
  * Time: one read of every pixel, plus 1/step^2 of them for the background, plus a
  * bounded window per kept spot. Stack: a few hundred bytes.
  */

@@ -18,6 +18,7 @@ extern "C" {
 #define STARCAL_SPOT_TOO_SMALL 0x0008u  /**< fewer pixels than the configured minimum */
 #define STARCAL_SPOT_TOO_LARGE 0x0010u  /**< more pixels than the configured maximum */
 #define STARCAL_SPOT_FALLBACK 0x0020u   /**< sub-pixel refinement failed: plainer method used */
+#define STARCAL_SPOT_DEFECT 0x0040u     /**< a hot pixel / cosmic hit on the spot was excluded */
 
 /**
  * One measured star spot: output of centroiding, input of identification. Positions are

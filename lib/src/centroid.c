@@ -31,6 +31,9 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 #define WIN_MAX_ITER 30
 #define WIN_STEP_TOL_PX2 1e-10
 #define BLEND_MIN_SEP_PX 2
+// Window sentinels (pixel values are >= 0): excluded from every refinement sum.
+#define WIN_SATURATED (-1.0f)
+#define WIN_DEFECT (-2.0f)
 
 /* ---- configuration ----------------------------------------------------------------- */
 
@@ -54,7 +57,7 @@ void starcal_centroid_config_default(starcal_centroid_config_t *cfg)
     cfg->method = STARCAL_CENTROID_GAUSS_FIT;
     cfg->fit_half_px = 4u;
     cfg->blend_contrast = 0.05f;
-    cfg->min_box_snr = 3.5f;
+    cfg->min_box_snr = 5.0f;
 }
 
 static int finite_f(float x)
@@ -174,8 +177,8 @@ DEFINE_SELECT_KTH(select_kth_f, float)
 static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
 {
     const starcal_frame_view_t *f = &ctx->frame;
-    const uint32_t t = ctx->cfg.tile_px;
-    const uint32_t s = ctx->cfg.sample_step_px;
+    const uint32_t t = ctx->tile_px;
+    const uint32_t s = ctx->step_px;
     const uint32_t x0 = tx * t;
     const uint32_t y0 = ty * t;
     const uint32_t x1 = (x0 + t < f->width_px) ? x0 + t : f->width_px;
@@ -279,7 +282,7 @@ static void axis_interp(float c, uint32_t n_tiles, uint32_t t, uint32_t len, uin
 // Bilinear background and noise at (u, v) from the tile grid.
 static void bg_at(const starcal_centroid_ctx_t *ctx, float u, float v, float *bg, float *noise)
 {
-    const uint32_t t = ctx->cfg.tile_px;
+    const uint32_t t = ctx->tile_px;
     uint32_t x0, x1, y0, y1;
     float wx, wy;
     axis_interp(u, ctx->tiles_x, t, ctx->frame.width_px, &x0, &x1, &wx);
@@ -298,7 +301,7 @@ static void row_levels(starcal_centroid_ctx_t *ctx, uint32_t y)
 {
     uint32_t y0, y1;
     float wy;
-    axis_interp((float)y, ctx->tiles_y, ctx->cfg.tile_px, ctx->frame.height_px, &y0, &y1, &wy);
+    axis_interp((float)y, ctx->tiles_y, ctx->tile_px, ctx->frame.height_px, &y0, &y1, &wy);
     const uint32_t nx = ctx->tiles_x;
     const float k = ctx->cfg.k_sigma;
     for (uint32_t tx = 0u; tx < nx; ++tx) {
@@ -373,10 +376,10 @@ typedef struct {
 } run_sums_t;
 
 typedef struct {
-    starcal_centroid_run_t *prev;
+    starcal_centroid_segment_t *prev;
     uint32_t n_prev;
     uint32_t pi;
-    starcal_centroid_run_t *cur;
+    starcal_centroid_segment_t *cur;
     uint32_t n_cur;
 } row_state_t;
 
@@ -454,7 +457,7 @@ static void end_run(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, ui
 // One axis of the hot-pixel test: both neighbours of the peak along (dx, dy) are below
 // ratio * peak - noise (all above background). Returns 0 when no neighbour exists.
 static int axis_sharp(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y, int dx, int dy,
-                      float bg, float noise, float peak_above)
+                      float bg, float noise, float peak_above, const int64_t excl[2])
 {
     const starcal_frame_view_t *f = &ctx->frame;
     float m = -1e30f;
@@ -462,7 +465,8 @@ static int axis_sharp(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y,
     for (int sgn = -1; sgn <= 1; sgn += 2) {
         const int64_t nx = (int64_t)x + sgn * dx;
         const int64_t ny = (int64_t)y + sgn * dy;
-        if (nx < 0 || ny < 0 || nx >= (int64_t)f->width_px || ny >= (int64_t)f->height_px) {
+        if (nx < 0 || ny < 0 || nx >= (int64_t)f->width_px || ny >= (int64_t)f->height_px ||
+            (nx == excl[0] && ny == excl[1])) {
             continue;
         }
         const float v = (float)px_at(f, (uint32_t)nx, (uint32_t)ny) - bg;
@@ -535,6 +539,85 @@ static void store_spot(starcal_centroid_ctx_t *ctx, const starcal_centroid_spot_
     }
 }
 
+typedef struct {
+    int32_t xa, ya;     // window origin (frame coordinates of win[0])
+    uint32_t nx, ny;    // window size
+} window_t;
+
+static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int32_t half,
+                        window_t *wd);
+static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd, int32_t px,
+                           int32_t py, float bg, float noise, float peak_above, float dip_frac,
+                           int32_t *pk_x, int32_t *pk_y, uint32_t pk_cap);
+
+// An elongated region is a blend rather than a trail when it holds two peaks separated
+// by a dip of at least TRAIL_BLEND_DIP of the lower peak's height (two PSFs far enough
+// apart to reach the elongation limit dip by more than half; a trail's ridge only by
+// noise).
+#define TRAIL_BLEND_DIP 0.3f
+
+static int is_two_star_blend(starcal_centroid_ctx_t *ctx, const starcal_centroid_region_t *g,
+                             float bg, float noise, float peak_above)
+{
+    const int32_t ex = (int32_t)g->x_max - (int32_t)g->x_min;
+    const int32_t ey = (int32_t)g->y_max - (int32_t)g->y_min;
+    const int32_t half = (ex > ey ? ex : ey) / 2 + 1;
+    if (half > STARCAL_CENTROID_MAX_FIT_HALF) {
+        return 0;
+    }
+    window_t wd;
+    load_window(ctx, ((int32_t)g->x_min + (int32_t)g->x_max) / 2,
+                ((int32_t)g->y_min + (int32_t)g->y_max) / 2, half, &wd);
+    return count_peaks(ctx, &wd, (int32_t)g->peak_x, (int32_t)g->peak_y, bg, noise, peak_above,
+                       TRAIL_BLEND_DIP, NULL, NULL, 0u) >= 2u
+               ? 1
+               : 0;
+}
+
+// The region's peak is sharp, but is it a hot pixel or cosmic hit on a star? Yes when
+// the region has other on-pixels and its brightest other pixel has no sharp axis (its
+// neighbours checked without the defect). *second = that pixel above background.
+static int defect_on_star(const starcal_centroid_ctx_t *ctx, const starcal_centroid_region_t *g,
+                          float bg, float noise, float *second, uint32_t *sx, uint32_t *sy)
+{
+    const uint32_t area = ((uint32_t)g->x_max - g->x_min + 1u) * ((uint32_t)g->y_max - g->y_min + 1u);
+    if (g->n_pix < 3u || area > (2u * STARCAL_CENTROID_MAX_FIT_HALF + 1u) *
+                                    (2u * STARCAL_CENTROID_MAX_FIT_HALF + 1u)) {
+        return 0;
+    }
+    const float thr = bg + ctx->cfg.k_sigma * noise;
+    float best = thr;
+    uint32_t qx = 0u, qy = 0u;
+    int found = 0;
+    for (uint32_t y = g->y_min; y <= g->y_max; ++y) {
+        for (uint32_t x = g->x_min; x <= g->x_max; ++x) {
+            if (x == g->peak_x && y == g->peak_y) {
+                continue;
+            }
+            const float val = (float)px_at(&ctx->frame, x, y);
+            if (val > best) {
+                best = val;
+                qx = x;
+                qy = y;
+                found = 1;
+            }
+        }
+    }
+    if (!found) {
+        return 0;
+    }
+    const int64_t excl[2] = {(int64_t)g->peak_x, (int64_t)g->peak_y};
+    const float q_above = best - bg;
+    if (axis_sharp(ctx, qx, qy, 1, 0, bg, noise, q_above, excl) ||
+        axis_sharp(ctx, qx, qy, 0, 1, bg, noise, q_above, excl)) {
+        return 0;
+    }
+    *second = q_above;
+    *sx = qx;
+    *sy = qy;
+    return 1;
+}
+
 // A region is complete: compute its moments, test it, and keep or reject it.
 static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
 {
@@ -582,8 +665,11 @@ static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
         (uint32_t)g->y_max + 1u == f->height_px) {
         flags |= STARCAL_SPOT_EDGE;
     }
-    const float peak_above = (float)g->peak - bg;
+    float peak_above = (float)g->peak - bg;
     int reason = -1;
+    int has_defect = 0;
+    float second_peak = 0.0f;
+    uint32_t second_x = 0u, second_y = 0u;
     if (g->n_pix > ctx->cfg.max_pixels) {
         reason = STARCAL_CENTROID_REJ_TOO_LARGE;
         flags |= STARCAL_SPOT_TOO_LARGE;
@@ -593,16 +679,20 @@ static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
     } else if (box_snr(ctx, g->peak_x, g->peak_y, bg, noise) < ctx->cfg.min_box_snr) {
         reason = STARCAL_CENTROID_REJ_FAINT;
     } else if (ctx->cfg.min_sharp_ratio > 0.0f) {
-        const int sx = axis_sharp(ctx, g->peak_x, g->peak_y, 1, 0, bg, noise, peak_above);
-        const int sy = axis_sharp(ctx, g->peak_x, g->peak_y, 0, 1, bg, noise, peak_above);
-        if (sx && sy) {
+        const int64_t none[2] = {-1, -1};
+        const int sx = axis_sharp(ctx, g->peak_x, g->peak_y, 1, 0, bg, noise, peak_above, none);
+        const int sy = axis_sharp(ctx, g->peak_x, g->peak_y, 0, 1, bg, noise, peak_above, none);
+        if ((sx || sy) && defect_on_star(ctx, g, bg, noise, &second_peak, &second_x, &second_y)) {
+            has_defect = 1;
+        } else if (sx && sy) {
             reason = STARCAL_CENTROID_REJ_HOT_PIXEL;
         } else if (sx || sy) {
             reason = STARCAL_CENTROID_REJ_COSMIC;
         }
     }
     if (reason < 0 && g->n_pix >= ctx->cfg.trail_min_pixels &&
-        elong > (double)ctx->cfg.max_elongation) {
+        elong > (double)ctx->cfg.max_elongation &&
+        !is_two_star_blend(ctx, g, bg, noise, peak_above)) {
         reason = STARCAL_CENTROID_REJ_TRAIL;
     }
     if (reason >= 0) {
@@ -619,6 +709,22 @@ static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
     }
     starcal_centroid_spot_t sp;
     memset(&sp, 0, sizeof sp);
+    if (has_defect) {
+        // Remove the defect pixel from the sums (its weight above the background).
+        const double wd = (double)g->peak - (double)bg;
+        const double sw2 = sw - wd;
+        if (sw2 > 0.0) {
+            u = (u * sw - wd * (double)g->peak_x) / sw2;
+            v = (v * sw - wd * (double)g->peak_y) / sw2;
+        }
+        sp.defect_x = g->peak_x;
+        sp.defect_y = g->peak_y;
+        sp.has_defect = 1u;
+        flags |= STARCAL_SPOT_DEFECT;
+        peak_above = second_peak;
+    }
+    sp.peak_x = has_defect ? (uint16_t)second_x : g->peak_x;
+    sp.peak_y = has_defect ? (uint16_t)second_y : g->peak_y;
     sp.spot.u_px = u;
     sp.spot.v_px = v;
     sp.spot.flux = (float)sw;
@@ -662,7 +768,7 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
         ctx->free_list[ctx->n_free++] = lab;
     }
     ctx->n_aliases = 0u;
-    starcal_centroid_run_t *t = rs->prev;
+    starcal_centroid_segment_t *t = rs->prev;
     rs->prev = rs->cur;
     rs->n_prev = rs->n_cur;
     rs->cur = t;
@@ -722,7 +828,7 @@ static void extract_regions(starcal_centroid_ctx_t *ctx)
 {
     const starcal_frame_view_t *f = &ctx->frame;
     const uint32_t w = f->width_px;
-    const uint32_t t = ctx->cfg.tile_px;
+    const uint32_t t = ctx->tile_px;
     const uint32_t sat = ctx->sat_adu;
     ctx->n_free = 0u;
     for (uint32_t i = STARCAL_CENTROID_MAX_LABELS; i > 0u; --i) {
@@ -746,11 +852,6 @@ static void extract_regions(starcal_centroid_ctx_t *ctx)
 }
 
 /* ---- refinement -------------------------------------------------------------------- */
-
-typedef struct {
-    int32_t xa, ya;     // window origin (frame coordinates of win[0])
-    uint32_t nx, ny;    // window size
-} window_t;
 
 // Copy a window of the frame around (cx, cy) into ctx->win; saturated pixels become -1.
 static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int32_t half,
@@ -777,7 +878,7 @@ static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int
     for (uint32_t j = 0u; j < wd->ny; ++j) {
         for (uint32_t i = 0u; i < wd->nx; ++i) {
             const uint32_t val = px_at(f, (uint32_t)xa + i, (uint32_t)ya + j);
-            ctx->win[j * wd->nx + i] = val >= ctx->sat_adu ? -1.0f : (float)val;
+            ctx->win[j * wd->nx + i] = val >= ctx->sat_adu ? WIN_SATURATED : (float)val;
         }
     }
 }
@@ -1025,11 +1126,11 @@ static int windowed_centroid(starcal_centroid_ctx_t *ctx, const window_t *wd, do
 // Count significant local maxima in the window: strict 8-neighbour maxima at least
 // BLEND_MIN_SEP_PX from the primary peak that rise above the lowest pixel on the
 // straight line to the primary by max(3 noise, blend_contrast * peak).
-static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd,
-                           const starcal_centroid_spot_t *sp, int32_t px, int32_t py, float bg)
+static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd, int32_t px,
+                           int32_t py, float bg, float noise, float peak_above, float dip_frac,
+                           int32_t *pk_x, int32_t *pk_y, uint32_t pk_cap)
 {
-    const float noise = sp->noise_adu;
-    const float need = ctx->cfg.blend_contrast * sp->spot.peak;
+    const float need = ctx->cfg.blend_contrast * peak_above;
     const float inv_gain = 1.0f / ctx->cfg.gain_e_per_adu;
     const float thr = bg + ctx->cfg.k_sigma * noise;
     uint32_t n = 1u;
@@ -1083,8 +1184,15 @@ static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd
             }
             // 3 sigma of the peak pixel's own noise (background + shot noise at the gain).
             const float pix_sig = sqrtf(noise * noise + (v - bg) * inv_gain);
-            const float need_here = need > 3.0f * pix_sig ? need : 3.0f * pix_sig;
+            float need_here = need > 3.0f * pix_sig ? need : 3.0f * pix_sig;
+            if (need_here < dip_frac * (v - bg)) {
+                need_here = dip_frac * (v - bg);
+            }
             if (v - lowest >= need_here && n < 255u) {
+                if (n - 1u < pk_cap) {
+                    pk_x[n - 1u] = gx;
+                    pk_y[n - 1u] = gy;
+                }
                 ++n;
             }
         }
@@ -1092,47 +1200,165 @@ static uint8_t count_peaks(const starcal_centroid_ctx_t *ctx, const window_t *wd
     return (uint8_t)n;
 }
 
-static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp)
+// Two deblended spots nearer than this [px] are one star.
+#define DUP_RADIUS_PX 1.5
+// Deblending: at most this many secondary peaks of one region become spots of their own.
+#define MAX_SPLIT 3
+
+// Exclude the window pixels nearer to the neighbour peak (ox, oy) than to (cx, cy).
+static void mask_neighbour(starcal_centroid_ctx_t *ctx, const window_t *wd, int32_t cx,
+                           int32_t cy, int32_t ox, int32_t oy)
 {
-    const int32_t cx = (int32_t)floor(sp->spot.u_px + 0.5);
-    const int32_t cy = (int32_t)floor(sp->spot.v_px + 0.5);
-    int32_t ext = (int32_t)(sp->x_max - sp->x_min);
-    if ((int32_t)(sp->y_max - sp->y_min) > ext) {
-        ext = (int32_t)(sp->y_max - sp->y_min);
-    }
-    int32_t half = ext / 2 + 2;
-    if (half < (int32_t)ctx->cfg.fit_half_px) {
-        half = (int32_t)ctx->cfg.fit_half_px;
-    }
-    if (half > STARCAL_CENTROID_MAX_FIT_HALF) {
-        half = STARCAL_CENTROID_MAX_FIT_HALF;
-    }
-    window_t wd;
-    load_window(ctx, cx, cy, half, &wd);
-    float bg = sp->bg_adu, noise = sp->noise_adu;
-    bg_at(ctx, (float)sp->spot.u_px, (float)sp->spot.v_px, &bg, &noise);
-    sp->bg_adu = bg;
-    sp->noise_adu = noise;
-    // Primary peak: brightest unsaturated-or-saturated pixel is the region's peak; find it
-    // again in the window (same value) to anchor the blend test.
-    int32_t px = cx, py = cy;
-    float best = -2.0f;
-    for (uint32_t j = 0u; j < wd.ny; ++j) {
-        for (uint32_t i = 0u; i < wd.nx; ++i) {
-            float v = ctx->win[j * wd.nx + i];
-            if (v < 0.0f) {
-                v = 1e9f;
-            }
-            if (v > best) {
-                best = v;
-                px = wd.xa + (int32_t)i;
-                py = wd.ya + (int32_t)j;
+    for (uint32_t j = 0u; j < wd->ny; ++j) {
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const int32_t x = wd->xa + (int32_t)i, y = wd->ya + (int32_t)j;
+            const int32_t d_own = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+            const int32_t d_nb = (x - ox) * (x - ox) + (y - oy) * (y - oy);
+            if (d_nb < d_own) {
+                ctx->win[j * wd->nx + i] = WIN_DEFECT;
             }
         }
     }
-    sp->n_peaks = count_peaks(ctx, &wd, sp, px, py, bg);
-    if (sp->n_peaks >= 2u) {
-        sp->spot.flags |= STARCAL_SPOT_BLENDED;
+}
+
+// A secondary peak on a star's wing is a defect when its 4 neighbours average less than
+// CHILD_SHARP_RATIO of its height above background (a linear wing cancels in the mean
+// of opposite neighbours; a PSF of sigma >= 0.6 px has >= 0.33).
+#define CHILD_SHARP_RATIO 0.2f
+static int is_sharp_on_wing(const starcal_centroid_ctx_t *ctx, const window_t *wd, uint32_t i,
+                            uint32_t j, float bg, float q_above)
+{
+    float sum = 0.0f;
+    uint32_t n = 0u;
+    const int32_t di[4] = {-1, 1, 0, 0}, dj[4] = {0, 0, -1, 1};
+    for (int k = 0; k < 4; ++k) {
+        const int32_t a = (int32_t)i + di[k], b = (int32_t)j + dj[k];
+        if (a < 0 || b < 0 || a >= (int32_t)wd->nx || b >= (int32_t)wd->ny) {
+            continue;
+        }
+        const float v = ctx->win[(uint32_t)b * wd->nx + (uint32_t)a];
+        if (v < 0.0f) {
+            continue;
+        }
+        sum += v - bg;
+        ++n;
+    }
+    return (n > 0u && sum / (float)n < CHILD_SHARP_RATIO * q_above) ? 1 : 0;
+}
+
+// Split a region with secondary peaks separated by a clear dip (TRAIL_BLEND_DIP) into
+// one spot per peak: the children are appended to the spot list (refined later in the
+// same loop), and sp is re-centred on its own peak. Returns 1 when it split.
+static int split_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp,
+                      const window_t *wd, int32_t px, int32_t py, float bg, float noise)
+{
+    int32_t qx[MAX_SPLIT], qy[MAX_SPLIT];
+    const uint8_t n = count_peaks(ctx, wd, px, py, bg, noise, sp->spot.peak, TRAIL_BLEND_DIP,
+                                  qx, qy, MAX_SPLIT);
+    if (n < 2u) {
+        return 0;
+    }
+    const uint32_t ns = (uint32_t)n - 1u < MAX_SPLIT ? (uint32_t)n - 1u : MAX_SPLIT;
+    uint32_t kn = 0u;
+    uint32_t n_children = 0u;
+    int32_t dn = 0x7FFFFFFF;
+    for (uint32_t k = 0u; k < ns; ++k) {
+        const int32_t d = (qx[k] - px) * (qx[k] - px) + (qy[k] - py) * (qy[k] - py);
+        const uint32_t i = (uint32_t)(qx[k] - wd->xa), j = (uint32_t)(qy[k] - wd->ya);
+        const float q_above = ctx->win[j * wd->nx + i] - bg;
+        if (is_sharp_on_wing(ctx, wd, i, j, bg, q_above)) {
+            // A sharp secondary peak is a defect on the wing, not a star.
+            if (!sp->has_defect) {
+                sp->has_defect = 1u;
+                sp->defect_x = (uint16_t)qx[k];
+                sp->defect_y = (uint16_t)qy[k];
+                sp->spot.flags |= STARCAL_SPOT_DEFECT;
+            }
+            continue;
+        }
+        ++n_children;
+        starcal_centroid_spot_t child = *sp;
+        child.spot.u_px = (double)qx[k];
+        child.spot.v_px = (double)qy[k];
+        child.spot.peak = q_above;
+        child.peak_x = (uint16_t)qx[k];
+        child.peak_y = (uint16_t)qy[k];
+        if (d < dn) {
+            dn = d;
+            kn = k;
+        }
+        child.spot.flags |= STARCAL_SPOT_BLENDED;
+        child.split = 1u;
+        child.other_x = (uint16_t)px;
+        child.other_y = (uint16_t)py;
+        child.u_mean_px = (float)qx[k];
+        child.v_mean_px = (float)qy[k];
+        ++ctx->result.n_accepted;
+        if (ctx->result.n_spots < STARCAL_MAX_SPOTS) {
+            ctx->spots[ctx->result.n_spots++] = child;
+        } else {
+            ctx->result.flags |= STARCAL_CENTROID_OVERFLOW_SPOTS;
+        }
+    }
+    if (n_children == 0u) {
+        return 0;
+    }
+    sp->split = 1u;
+    sp->other_x = (uint16_t)qx[kn];
+    sp->other_y = (uint16_t)qy[kn];
+    sp->spot.u_px = (double)px;
+    sp->spot.v_px = (double)py;
+    sp->spot.flags |= STARCAL_SPOT_BLENDED;
+    return 1;
+}
+
+static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp)
+{
+    window_t wd;
+    int32_t half = (int32_t)ctx->cfg.fit_half_px;
+    float bg = sp->bg_adu, noise = sp->noise_adu;
+    for (int pass = 0; pass < 2; ++pass) {
+        const int32_t cx = (int32_t)floor(sp->spot.u_px + 0.5);
+        const int32_t cy = (int32_t)floor(sp->spot.v_px + 0.5);
+        half = (int32_t)ctx->cfg.fit_half_px;
+        if (!sp->split) {
+            // Large (bright, saturated) spots get a window covering their box.
+            int32_t ext = (int32_t)(sp->x_max - sp->x_min);
+            if ((int32_t)(sp->y_max - sp->y_min) > ext) {
+                ext = (int32_t)(sp->y_max - sp->y_min);
+            }
+            if (ext / 2 + 2 > half) {
+                half = ext / 2 + 2;
+            }
+            if (half > STARCAL_CENTROID_MAX_FIT_HALF) {
+                half = STARCAL_CENTROID_MAX_FIT_HALF;
+            }
+        }
+        load_window(ctx, cx, cy, half, &wd);
+        if (sp->has_defect) {
+            const int32_t i = (int32_t)sp->defect_x - wd.xa, j = (int32_t)sp->defect_y - wd.ya;
+            if (i >= 0 && j >= 0 && i < (int32_t)wd.nx && j < (int32_t)wd.ny) {
+                ctx->win[(uint32_t)j * wd.nx + (uint32_t)i] = WIN_DEFECT;
+            }
+        }
+        if (sp->split) {
+            mask_neighbour(ctx, &wd, cx, cy, (int32_t)sp->other_x, (int32_t)sp->other_y);
+        }
+        bg_at(ctx, (float)sp->spot.u_px, (float)sp->spot.v_px, &bg, &noise);
+        sp->bg_adu = bg;
+        sp->noise_adu = noise;
+        // Primary peak: the region's own peak pixel (a brighter defect or neighbour in the
+        // window must not take its place).
+        const int32_t px = (int32_t)sp->peak_x, py = (int32_t)sp->peak_y;
+        sp->n_peaks = count_peaks(ctx, &wd, px, py, bg, noise, sp->spot.peak, 0.0f, NULL, NULL, 0u);
+        if (sp->n_peaks >= 2u) {
+            sp->spot.flags |= STARCAL_SPOT_BLENDED;
+        }
+        if (pass == 0 && !sp->split && sp->n_peaks >= 2u &&
+            split_spot(ctx, sp, &wd, px, py, bg, noise)) {
+            continue;
+        }
+        break;
     }
     // Aperture flux over the window (background-subtracted; saturated pixels at full
     // scale), the flux of the MEAN and WINDOWED methods.
@@ -1140,7 +1366,10 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
     for (uint32_t j = 0u; j < wd.ny; ++j) {
         for (uint32_t i = 0u; i < wd.nx; ++i) {
             const float v = ctx->win[j * wd.nx + i];
-            ap += (v < 0.0f ? (double)ctx->sat_adu : (double)v) - (double)bg;
+            if (v == WIN_DEFECT) {
+                continue;
+            }
+            ap += (v == WIN_SATURATED ? (double)ctx->sat_adu : (double)v) - (double)bg;
         }
     }
     if (ap < 0.0) {
@@ -1227,12 +1456,23 @@ starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
     if (st != STARCAL_OK) {
         return st;
     }
-    const uint32_t t = ctx->cfg.tile_px;
-    const uint32_t tiles_x = (frame->width_px + t - 1u) / t;
-    const uint32_t tiles_y = (frame->height_px + t - 1u) / t;
+    // Tiles double in size (with the sampling step, so the samples per tile stay the
+    // same) until the grid fits STARCAL_CENTROID_MAX_TILES.
+    uint32_t t = ctx->cfg.tile_px;
+    uint32_t step = ctx->cfg.sample_step_px;
+    uint32_t tiles_x = (frame->width_px + t - 1u) / t;
+    uint32_t tiles_y = (frame->height_px + t - 1u) / t;
+    for (int guard = 0; guard < 16 && tiles_x * tiles_y > STARCAL_CENTROID_MAX_TILES; ++guard) {
+        t *= 2u;
+        step *= 2u;
+        tiles_x = (frame->width_px + t - 1u) / t;
+        tiles_y = (frame->height_px + t - 1u) / t;
+    }
     if (tiles_x * tiles_y > STARCAL_CENTROID_MAX_TILES) {
         return STARCAL_ERR_CAPACITY;
     }
+    ctx->tile_px = t;
+    ctx->step_px = step;
     ctx->frame = *frame;
     ctx->tiles_x = tiles_x;
     ctx->tiles_y = tiles_y;
@@ -1255,6 +1495,28 @@ starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
     for (uint32_t i = 0u; i < ctx->result.n_spots; ++i) {
         refine_spot(ctx, &ctx->spots[i]);
     }
+    // Deblended pieces whose refinement converged onto the same star: keep the brighter.
+    uint32_t kept = 0u;
+    for (uint32_t i = 0u; i < ctx->result.n_spots; ++i) {
+        const starcal_centroid_spot_t *a = &ctx->spots[i];
+        int dup = 0;
+        for (uint32_t j = 0u; j < ctx->result.n_spots && !dup; ++j) {
+            const starcal_centroid_spot_t *b = &ctx->spots[j];
+            if (j == i || !(a->split || b->split)) {
+                continue;
+            }
+            const double du = a->spot.u_px - b->spot.u_px, dv = a->spot.v_px - b->spot.v_px;
+            if (du * du + dv * dv < DUP_RADIUS_PX * DUP_RADIUS_PX &&
+                (b->spot.flux > a->spot.flux || (b->spot.flux == a->spot.flux && j < i))) {
+                dup = 1;
+            }
+        }
+        if (!dup) {
+            ctx->spots[kept++] = ctx->spots[i];
+        }
+    }
+    ctx->result.n_accepted -= ctx->result.n_spots - kept;
+    ctx->result.n_spots = kept;
     // Brightest first (insertion sort on the final flux; n <= STARCAL_MAX_SPOTS).
     for (uint32_t i = 1u; i < ctx->result.n_spots; ++i) {
         const starcal_centroid_spot_t key = ctx->spots[i];

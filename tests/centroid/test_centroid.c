@@ -680,15 +680,22 @@ static void test_bad_input(void **state)
     // A failed run leaves no stale results readable.
     assert_null(starcal_centroid_spot(&fresh, 0));
     assert_int_equal(starcal_centroid_get_spots(&fresh, &one, 1, &n), STARCAL_ERR_STATE);
-    // Too many tiles for the capacity.
+    // More tiles than the capacity: tiles are enlarged, the run succeeds.
     starcal_centroid_config_t small = cfg;
     small.tile_px = 4;
     small.sample_step_px = 1;
     assert_int_equal(starcal_centroid_init(&fresh, &small), STARCAL_OK);
     const uint32_t side = 4u * 64u;
+    for (uint32_t i = 0; i < side * side; ++i) {
+        g_f16[i] = 100;
+    }
+    g_f16[100u * side + 100u] = 4000;
+    g_f16[100u * side + 101u] = 3000;
+    g_f16[101u * side + 100u] = 3000;
+    g_f16[101u * side + 101u] = 2500;
     b = view16(g_f16, side, side, side);
-    assert_int_equal(starcal_centroid_run(&fresh, &b, &res),
-                     64u * 64u > STARCAL_CENTROID_MAX_TILES ? STARCAL_ERR_CAPACITY : STARCAL_OK);
+    assert_int_equal(starcal_centroid_run(&fresh, &b, &res), STARCAL_OK);
+    assert_int_equal(res.n_spots, 1);
     assert_true(starcal_centroid_context_bytes() == sizeof(starcal_centroid_ctx_t));
 }
 
