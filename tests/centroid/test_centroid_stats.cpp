@@ -86,7 +86,7 @@ int main()
     const csim::Noise noise;
     const double sigmas[] = {0.6, 0.8, 1.0, 1.2, 1.5};
     const double snrs[] = {10, 20, 50, 100, 200};
-    const int w = 384, h = 384, frames = 3;
+    const int w = 384, h = 384, frames = 4;
     std::mt19937_64 gen(20261215);
     init(STARCAL_CENTROID_GAUSS_FIT);
     std::printf("B = %.0f e-/px, R = %.0f e-, gain 1, 384x384 frames, %d per cell\n",
@@ -98,7 +98,7 @@ int main()
             const double flux = csim::flux_for_snr(snr, sg, noise);
             CellStats ours, cv;
             for (int fr = 0; fr < frames; ++fr) {
-                const std::vector<csim::Star> stars = grid(w, h, 32, sg, flux, gen);
+                const std::vector<csim::Star> stars = grid(w, h, 36, sg, flux, gen);
                 const std::vector<uint16_t> img = csim::render(w, h, stars, noise, gen);
                 const std::vector<csim::Detection> det =
                     csim::run_starcal(&g_ctx, img.data(), w, h, nullptr);
@@ -151,13 +151,14 @@ int main()
             const double phase = -0.5 + 0.05 * k;
             stars.push_back({30.0 + 40.0 * (k % 10) + phase, 30.0 + 40.0 * (k / 10) + 0.25, flux, sg});
         }
-        const std::vector<double> mu = csim::expected_e(w, 160, stars, noise);
+        const int ws = 448;
+        const std::vector<double> mu = csim::expected_e(ws, 160, stars, noise);
         std::vector<uint16_t> img(mu.size());
         for (size_t i = 0; i < mu.size(); ++i) {
             img[i] = static_cast<uint16_t>(std::floor(mu[i] + noise.bias_adu + 0.5));
         }
         const std::vector<csim::Detection> det =
-            csim::run_starcal(&g_ctx, img.data(), w, 160, nullptr);
+            csim::run_starcal(&g_ctx, img.data(), ws, 160, nullptr);
         std::vector<int> idx;
         csim::match(stars, det, kMatchRadiusPx, &idx);
         for (size_t i = 0; i < stars.size(); ++i) {
