@@ -173,7 +173,9 @@ DEFINE_SELECT_KTH(select_kth, uint16_t)
 DEFINE_SELECT_KTH(select_kth_f, float)
 
 // Tile statistics: median and MAD of the subsample, then two rounds of 3-sigma clipping
-// (mean and corrected standard deviation of the samples within 3 sigma).
+// (mean and corrected standard deviation of the samples within 3 sigma). The noise is the
+// upper-side width q84 - median instead when the lower side is clipped (q16 is the
+// minimum and median - q16 is less than half as wide): a background clipped at 0.
 static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
 {
     const starcal_frame_view_t *f = &ctx->frame;
@@ -194,6 +196,12 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     }
     STARCAL_ASSERT(n > 0u);
     const uint16_t med = select_kth(ctx->samples, n, n / 2u);
+    // One-sided widths: the 84.13th / 15.87th percentiles are median +- 1 sigma for a
+    // Gaussian. The upper one stays honest when the lower side is clipped at 0 (dark
+    // 8-bit frames), where the MAD collapses.
+    const uint16_t q84 = select_kth(ctx->samples, n, (uint32_t)(((uint64_t)n * 8413u) / 10000u));
+    const uint16_t q16 = select_kth(ctx->samples, n, (uint32_t)(((uint64_t)n * 1587u) / 10000u));
+    const uint16_t q0 = select_kth(ctx->samples, n, 0u);
     for (uint32_t i = 0u; i < n; ++i) {
         const int32_t d = (int32_t)ctx->samples[i] - (int32_t)med;
         ctx->samples_dev[i] = (uint16_t)(d < 0 ? -d : d);
@@ -232,6 +240,13 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
         if (sig < floor_sigma) {
             sig = floor_sigma;
         }
+    }
+    // Lower side clipped (its 16th percentile is the minimum, and it is much narrower
+    // than the upper side): trust the upper side. A crowded field skews the upper side
+    // too, but keeps a Gaussian lower tail below q16.
+    const float upper = (float)(q84 - med), lower = (float)(med - q16);
+    if (q16 == q0 && lower < 0.5f * upper && sig < upper) {
+        sig = upper;
     }
     ctx->tile_bg[ty * ctx->tiles_x + tx] = c;
     ctx->tile_noise[ty * ctx->tiles_x + tx] = sig;
