@@ -12,19 +12,39 @@ if(NOT STARCAL_SAMPLES_DIR)
     endif()
   endforeach()
 endif()
-if(TARGET starcal_cli AND TARGET starcal_catalog_default AND STARCAL_SAMPLES_DIR)
-  add_executable(test_identify_samples ${CMAKE_CURRENT_LIST_DIR}/test_identify_samples.cpp)
-  target_link_libraries(test_identify_samples PRIVATE starcal_host starcal_catalog_default
+# End to end through the CLI: samples (when found), a generated set with the issue's
+# worst disturbances in the default run, and 10,000-frame sets labelled `long`.
+if(TARGET starcal_cli AND TARGET starcal_catalog_default)
+  add_executable(test_identify_e2e ${CMAKE_CURRENT_LIST_DIR}/test_identify_e2e.cpp)
+  target_link_libraries(test_identify_e2e PRIVATE starcal_host starcal_catalog_default
     Eigen3::Eigen)
-  target_include_directories(test_identify_samples PRIVATE ${CMAKE_CURRENT_LIST_DIR})
-  target_compile_definitions(test_identify_samples PRIVATE
+  target_include_directories(test_identify_e2e PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+  target_compile_definitions(test_identify_e2e PRIVATE
     STARCAL_CLI="$<TARGET_FILE:starcal_cli>"
     STARCAL_SAMPLES_DIR="${STARCAL_SAMPLES_DIR}"
     STARCAL_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/identify_out")
-  starcal_host_warnings(test_identify_samples)
-  add_dependencies(test_identify_samples starcal_cli)
+  starcal_host_warnings(test_identify_e2e)
+  add_dependencies(test_identify_e2e starcal_cli)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/identify_out)
-  add_test(NAME test_identify_samples COMMAND test_identify_samples)
-  set_tests_properties(test_identify_samples PROPERTIES LABELS "host;identify"
-    TIMEOUT 300 PASS_REGULAR_EXPRESSION "ALL PASS")
+  set(_id_hard ${CMAKE_CURRENT_LIST_DIR}/data/lis_hard.json)
+  if(STARCAL_SAMPLES_DIR)
+    add_test(NAME test_identify_samples COMMAND test_identify_e2e samples)
+    set_tests_properties(test_identify_samples PROPERTIES LABELS "host;identify" TIMEOUT 300)
+  endif()
+  # Default run: 150 frames of the worst disturbances (about 5 s of CPU).
+  add_test(NAME test_identify_hard COMMAND test_identify_e2e sim hard150 150 11 0.98
+    --scenario ${_id_hard})
+  set_tests_properties(test_identify_hard PROPERTIES LABELS "host;identify" TIMEOUT 300)
+  # The issue's 10,000 frames: the lis preset, and the worst disturbances.
+  add_test(NAME test_identify_lis10k COMMAND test_identify_e2e sim lis10k 10000 1 0.995
+    --preset lis)
+  add_test(NAME test_identify_hard10k COMMAND test_identify_e2e sim hard10k 10000 2 0.995
+    --scenario ${_id_hard})
+  set_tests_properties(test_identify_lis10k test_identify_hard10k PROPERTIES
+    LABELS "host;identify;long" TIMEOUT 3600)
+  foreach(_t test_identify_samples test_identify_hard test_identify_lis10k test_identify_hard10k)
+    if(TEST ${_t})
+      set_tests_properties(${_t} PROPERTIES PASS_REGULAR_EXPRESSION "ALL PASS")
+    endif()
+  endforeach()
 endif()

@@ -1,9 +1,15 @@
-// `starcal identify` end to end on the independent simulator's samples (CONVENTIONS §5
-// datasets): lost-in-space on lis_sample (uncalibrated optics, 0.3 px, false and missed
-// stars) and gyro tracking on paper_sample. Truth (the hip column) is read only here.
+// `starcal identify` end to end (CONVENTIONS §5 datasets). Truth (the hip column) is read
+// only here.
+//   test_identify_e2e samples
+//       the independent simulator's samples: lost-in-space on lis_sample (uncalibrated
+//       optics, 0.3 px, false and missed stars) and gyro tracking on paper_sample;
+//   test_identify_e2e sim NAME FRAMES SEED MIN_RATE (--preset P | --scenario FILE)
+//       a set from `starcal simulate`: zero wrong solutions and a correct rate of at least
+//       MIN_RATE over the identifiable frames.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "identify_score.h"
 
@@ -42,9 +48,35 @@ void print(const char *name, const idscore::Score &s)
     for (const auto &n : s.notes) std::printf("  %s\n", n.c_str());
 }
 
-}  // namespace
+int run_sim(const std::vector<std::string> &a)
+{
+    const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
+    const std::string name = a[0];
+    const std::string frames = a[1];
+    const std::string seed = a[2];
+    const double min_rate = std::stod(a[3]);
+    const std::string spec = a[4] + " \"" + a[5] + "\"";
+    const std::string data = std::string(STARCAL_TEST_OUT) + "/" + name;
+    const std::string cmd = std::string("\"") + STARCAL_CLI + "\" simulate " + spec +
+                            " --frames " + frames + " --seed " + seed + " --out \"" + data +
+                            "\" > \"" + data + ".sim.log\" 2>&1";
+    const int rc = std::system(cmd.c_str());
+    check(WIFEXITED(rc) && WEXITSTATUS(rc) == 0, name + ": starcal simulate exits 0");
+    const std::string o = data + "_id";
+    check(run_cli(data, o, "") == 0, name + ": starcal identify exits 0");
+    const auto sc = idscore::score(data, o, cat, MIN_TRUE_SPOTS);
+    print(name.c_str(), sc);
+    check(sc.wrong == 0, name + ": no wrong solution");
+    char buf[96];
+    std::snprintf(buf, sizeof buf, ": correct rate %.4f >= %.4f of identifiable frames",
+                  sc.identifiable ? static_cast<double>(sc.correct) / sc.identifiable : 0.0,
+                  min_rate);
+    check(sc.correct >= min_rate * sc.identifiable, name + buf);
+    std::printf("%s\n", failures == 0 ? "ALL PASS" : "SOME FAILED");
+    return failures == 0 ? 0 : 1;
+}
 
-int main()
+int run_samples()
 {
     const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
     const std::string samples = STARCAL_SAMPLES_DIR;
@@ -90,4 +122,16 @@ int main()
           "missing dataset: exit 2");
     std::printf("%s\n", failures == 0 ? "ALL PASS" : "SOME FAILED");
     return failures == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    const std::vector<std::string> a(argv + 1, argv + argc);
+    if (a.size() == 1 && a[0] == "samples") return run_samples();
+    if (a.size() == 7 && a[0] == "sim") return run_sim({a.begin() + 1, a.end()});
+    std::fprintf(stderr, "usage: test_identify_e2e samples | sim NAME FRAMES SEED MIN_RATE "
+                         "(--preset P | --scenario FILE)\n");
+    return 2;
 }
