@@ -210,6 +210,10 @@ typedef struct starcal_calib_config {
     double dist_limit_px;                   /**< default 100 */
     double cond_max;                        /**< default 1e14 (see RESULTS.md for values met) */
     double min_rotation_rad;                /**< default 10° */
+    double prescreen_px;                    /**< drop star images further than this from the
+                                                 per-frame attitude fit with the initial
+                                                 camera (gross misidentifications), > 0;
+                                                 0 = off; default 20 px */
 } starcal_calib_config_t;
 
 /** Result: everything CONVENTIONS §6's report needs. */
@@ -280,6 +284,10 @@ typedef struct starcal_calib {
     double gyro_sdt;
     double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
     double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
+    uint8_t prescreen_bad[(STARCAL_MAX_LM_BLOCKS + 7) / 8]; /* gross outliers at init */
+    uint32_t n_prescreen_bad;
+    uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
+    starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;
     starcal_calib_result_t res;
 } starcal_calib_t;
@@ -379,6 +387,29 @@ STARCAL_WUR starcal_status_t starcal_calib_save(const starcal_calib_t *c, uint8_
  */
 STARCAL_WUR starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf,
                                                size_t len);
+
+/**
+ * @brief Test/tool hook: evaluate LM block `b` (a star image; IAICM: a frame) of the
+ * running or finished solve at LM parameter vector `x` (n_lm values in est order). For
+ * bundle adjustment the stored per-frame attitude is used as is (no refit), so the
+ * Jacobian is the partial one; for IAICM the whitening is held at the parameters of the
+ * last call with want_j = 1 (the LM treats it as fixed within a linearisation).
+ * Allowed once the LM phase has begun.
+ * @param n_lm output: number of LM parameters (may be NULL).
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE,
+ *         STARCAL_ERR_RANGE (b out of range), or the star callback's status.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b,
+                                                     const double *x, int want_j,
+                                                     starcal_lm_block_t *out, uint32_t *n_lm);
+
+/**
+ * @brief Test/tool hook: the LM parameter vector at the start of the LM phase (x0) and
+ * the slot of each entry. @param x output of STARCAL_MAX_LM_PARAMS doubles.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_debug_x0(const starcal_calib_t *c, double *x, uint8_t *slots,
+                                   uint32_t *n_lm);
 
 /** @return the CONVENTIONS §6 name of flag bit `bit` ("insufficient_rotation", ...), or "". */
 const char *starcal_calib_flag_name(uint32_t bit);

@@ -21,10 +21,12 @@
  * accepted steps update mu *= max(1/3, 1 - (2 rho - 1)^3), rejected ones mu *= nu, nu *= 2.
  * A failed Cholesky raises mu the same way.
  *
- * Robust fitting runs in passes: pass 0 is plain least squares to convergence; each later
- * pass estimates the scale s = 1.4826 MAD of the residual components (a histogram median,
- * see below), rejects blocks with |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves with the
- * Huber or Cauchy loss of that scale. Passes stop when a pass rejects nothing new.
+ * Robust fitting runs in passes: pass 0 estimates the scale s = 1.4826 MAD of the
+ * residual components at x0 (a histogram median) and solves with the Huber or Cauchy loss
+ * of that scale (plain least squares with STARCAL_LM_LOSS_NONE); each later pass
+ * re-estimates s at the current solution, rejects blocks with
+ * |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves. Passes stop when a pass rejects
+ * nothing new, or after a pass that ends without converging.
  *
  * Work is bounded per call: starcal_lm_step() evaluates at most `max_blocks` blocks and
  * returns STARCAL_IN_PROGRESS until the solve has finished (then STARCAL_OK).
@@ -180,6 +182,7 @@ typedef struct starcal_lm {
     double evecs[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
     double prior_info[STARCAL_LM_NMAX];
     uint32_t trial_is_initial;
+    uint32_t pass0_scaled;
     double scale;
     double rms_component;
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];

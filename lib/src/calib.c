@@ -52,6 +52,7 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
     cfg->dist_limit_px = 100.0;
     cfg->cond_max = 1e14;
     cfg->min_rotation_rad = 10.0 * DEG;
+    cfg->prescreen_px = 20.0;
 }
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -166,6 +167,9 @@ static void camera_from_slots(const starcal_calib_t *c, const double *s, starcal
 
 static int obs_rejected(const starcal_calib_t *c, uint32_t i)
 {
+    if ((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) {
+        return 1;
+    }
     if (c->phase == PH_INIT) {
         return 0;
     }
@@ -416,16 +420,20 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
     starcal_m3_mul(CM3(dm), CM3(p->jl_m), dmj);
     double jsm[2][3];
     m23_mul33(CM3(js), CM3(dmj), jsm);
-    // Gyro error e in G_r: ∂s/∂e = M (-[w' x]).
+    // Gyro error e in G_r: ∂s/∂e = M (-[w' x]) J_l(e) (J_l(e) = I for the noise term).
     double wk[3][3];
     double dse[3][3];
     starcal_m3_skew(wp, wk);
     starcal_m3_mul(CM3(mm), CM3(wk), dse);
     double jse[2][3];
     m23_mul33(CM3(js), CM3(dse), jse);
-    // Bias: ∂s/∂b = ∂s/∂e A.
+    // Bias: ∂s/∂b = ∂s/∂e J_l(e) A.
+    double jle[3][3];
+    double jla[3][3];
     double dsb[3][3];
-    starcal_m3_mul(CM3(dse), CM3(arel), dsb);
+    so3_jl(ev, jle);
+    starcal_m3_mul(CM3(jle), CM3(arel), jla);
+    starcal_m3_mul(CM3(dse), CM3(jla), dsb);
     double jsb[2][3];
     m23_mul33(CM3(js), CM3(dsb), jsb);
     // Time offset: ∂s/∂dt = C_SG (ω x R y).
@@ -604,6 +612,51 @@ static void fwd_big(uint32_t m, const double *l, double *b, uint32_t stride, uin
     }
 }
 
+// Unprojected unit direction s of pixel (u, v) and its derivatives: from
+// P_s ds + P_θ dθ = duv with ds = T a (T a tangent basis at s), ∂s/∂θ = -T (P_s T)⁻¹ P_θ
+// and ∂s/∂uv = T (P_s T)⁻¹. Returns 0 when not invertible there.
+static int unproj_deriv(const starcal_camera_t *cam, double u, double v, double s[3],
+                        double dsdt[3][7], double dsduv[3][2])
+{
+    if (starcal_camera_unproject(cam, u, v, s) != STARCAL_OK) {
+        return 0;
+    }
+    double uv[2];
+    double jp[2][7];
+    double js[2][3];
+    if (starcal_camera_project(cam, s, uv, jp, js) != STARCAL_OK) {
+        return 0;
+    }
+    const double ax[3] = {1.0, 0.0, 0.0};
+    double t1[3];
+    double t2[3];
+    double tt[3];
+    starcal_v3_cross(s, ax, tt);
+    if (starcal_v3_normalize(tt, t1) != STARCAL_OK) {
+        return 0;
+    }
+    starcal_v3_cross(s, t1, t2);
+    double m2[2][2];
+    for (int rr = 0; rr < 2; ++rr) {
+        m2[rr][0] = starcal_v3_dot(js[rr], t1);
+        m2[rr][1] = starcal_v3_dot(js[rr], t2);
+    }
+    const double det = m2[0][0] * m2[1][1] - m2[0][1] * m2[1][0];
+    if (!(fabs(det) > 0.0)) {
+        return 0;
+    }
+    const double mi[2][2] = {{m2[1][1] / det, -m2[0][1] / det}, {-m2[1][0] / det, m2[0][0] / det}};
+    for (int d = 0; d < 3; ++d) {
+        for (int cc = 0; cc < 2; ++cc) {
+            dsduv[d][cc] = t1[d] * mi[0][cc] + t2[d] * mi[1][cc];
+        }
+        for (int q = 0; q < 7; ++q) {
+            dsdt[d][q] = -(dsduv[d][0] * jp[0][q] + dsduv[d][1] * jp[1][q]);
+        }
+    }
+    return 1;
+}
+
 // Frame k's whitened interstar-cosine residuals (paper eq. 8/14, extended to the §4
 // distortion model) and their Jacobian wrt the intrinsics. Unprojected direction s(θ,
 // uv): from P_s ds + P_θ dθ = duv with ds = T a (T a tangent basis at s),
@@ -612,9 +665,12 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
                                     int want_j, starcal_lm_block_t *out)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
-    uint32_t n = fr->n_obs;
-    if (n > IAICM_MAX_STARS) {
-        n = IAICM_MAX_STARS;
+    uint32_t idx[IAICM_MAX_STARS];
+    uint32_t n = 0;
+    for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs && n < IAICM_MAX_STARS; ++i) {
+        if (!((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u)) {
+            idx[n++] = i;
+        }
     }
     out->rows = 0;
     if (n < 3) {
@@ -624,51 +680,27 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
     double vdir[IAICM_MAX_STARS][3];
     double dsdt[IAICM_MAX_STARS][3][7];
     double dsduv[IAICM_MAX_STARS][3][2];
+    double sw[IAICM_MAX_STARS][3];
+    double dsduvw[IAICM_MAX_STARS][3][2];
+    double dummy[3][7];
     for (uint32_t a = 0; a < n; ++a) {
-        const starcal_calib_obs_t *o = &c->data.obs[fr->first_obs + a];
+        const starcal_calib_obs_t *o = &c->data.obs[idx[a]];
         const starcal_status_t st = star_dir(c, o->star, vdir[a]);
         if (st != STARCAL_OK) {
             return st;
         }
-        if (starcal_camera_unproject(&p->cam, (double)o->u_px, (double)o->v_px, sdir[a]) !=
-            STARCAL_OK) {
+        if (!unproj_deriv(&p->cam, (double)o->u_px, (double)o->v_px, sdir[a], dsdt[a],
+                          dsduv[a])) {
             return STARCAL_OK;
         }
-        double uv[2];
-        double jp[2][7];
-        double js[2][3];
-        if (starcal_camera_project(&p->cam, sdir[a], uv, jp, js) != STARCAL_OK) {
-            return STARCAL_OK;
-        }
-        // Tangent basis: t1 ⟂ s from the least-aligned axis, t2 = s x t1.
-        const double ax[3] = {1.0, 0.0, 0.0};
-        double t1[3];
-        double t2[3];
-        double tt[3];
-        starcal_v3_cross(sdir[a], ax, tt);
-        if (starcal_v3_normalize(tt, t1) != STARCAL_OK) {
-            return STARCAL_OK;
-        }
-        starcal_v3_cross(sdir[a], t1, t2);
-        double m2[2][2];
-        for (int rr = 0; rr < 2; ++rr) {
-            m2[rr][0] = starcal_v3_dot(js[rr], t1);
-            m2[rr][1] = starcal_v3_dot(js[rr], t2);
-        }
-        const double det = m2[0][0] * m2[1][1] - m2[0][1] * m2[1][0];
-        if (!(fabs(det) > 0.0)) {
-            return STARCAL_OK;
-        }
-        const double mi[2][2] = {{m2[1][1] / det, -m2[0][1] / det},
-                                 {-m2[1][0] / det, m2[0][0] / det}};
-        // ∂s/∂uv = T M⁻¹ (3x2)
-        for (int d = 0; d < 3; ++d) {
-            for (int cc = 0; cc < 2; ++cc) {
-                dsduv[a][d][cc] = t1[d] * mi[0][cc] + t2[d] * mi[1][cc];
+        if (c->iaicm_freeze) {
+            if (!unproj_deriv(&c->iaicm_wcam, (double)o->u_px, (double)o->v_px, sw[a], dummy,
+                              dsduvw[a])) {
+                return STARCAL_OK;
             }
-            for (int q = 0; q < 7; ++q) {
-                dsdt[a][d][q] = -(dsduv[a][d][0] * jp[0][q] + dsduv[a][d][1] * jp[1][q]);
-            }
+        } else {
+            memcpy(sw[a], sdir[a], sizeof sw[a]);
+            memcpy(dsduvw[a], dsduv[a], sizeof dsduvw[a]);
         }
     }
     const uint32_t m = 2u * n - 3u;
@@ -705,8 +737,8 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
             double gi = 0.0;
             double gj = 0.0;
             for (int d = 0; d < 3; ++d) {
-                gi += sdir[j][d] * dsduv[i][d][cc];
-                gj += sdir[i][d] * dsduv[j][d][cc];
+                gi += sw[j][d] * dsduvw[i][d][cc];
+                gj += sw[i][d] * dsduvw[j][d][cc];
             }
             gm[row * gs + 2u * i + (uint32_t)cc] = gi * c->cfg.centroid_sigma_px;
             gm[row * gs + 2u * j + (uint32_t)cc] = gj * c->cfg.centroid_sigma_px;
@@ -741,9 +773,12 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
                                    starcal_lm_block_t *out)
 {
     starcal_calib_t *c = (starcal_calib_t *)user;
+    out->rows = 0;
+    if (c->cfg.method != STARCAL_CALIB_IAICM && ((c->prescreen_bad[b >> 3] >> (b & 7u)) & 1u)) {
+        return STARCAL_OK;
+    }
     prep_t p;
     prepare(c, x, &p);
-    out->rows = 0;
     if (c->cfg.method == STARCAL_CALIB_IAICM) {
         return iaicm_frame(c, &p, b, want_j, out);
     }
@@ -847,7 +882,7 @@ static int cfg_ok(const starcal_calib_config_t *g)
                         g->time_offset_sigma_s, g->residual_factor, g->residual_floor_px,
                         g->sigma_pp_max_px, g->sigma_f_max_mm, g->dist_corner_max_px,
                         g->f_ratio_limits[0], g->f_ratio_limits[1], g->dist_limit_px,
-                        g->cond_max, g->min_rotation_rad};
+                        g->cond_max, g->min_rotation_rad, g->prescreen_px};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
         if (!isfinite(v[i])) {
             return 0;
@@ -865,7 +900,7 @@ static int cfg_ok(const starcal_calib_config_t *g)
         return 0;
     }
     if (!(g->f_ratio_limits[0] > 0.0) || !(g->f_ratio_limits[1] > g->f_ratio_limits[0]) ||
-        !(g->cond_max > 1.0) || g->min_rotation_rad < 0.0) {
+        !(g->cond_max > 1.0) || g->min_rotation_rad < 0.0 || g->prescreen_px < 0.0) {
         return 0;
     }
     return 1;
@@ -1106,6 +1141,8 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
     c->cursor = 0;
     c->cursor2 = 0;
     memset(c->post, 0, sizeof c->post);
+    memset(c->prescreen_bad, 0, sizeof c->prescreen_bad);
+    c->n_prescreen_bad = 0;
     c->phase = lab ? PH_LM : PH_INIT;
     if (lab) {
         const starcal_status_t st = build_problem(c);
@@ -1121,7 +1158,7 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
 /* ---- INIT sweep: per-frame attitude by Horn + Gauss–Newton, hand-eye mounting ------- */
 
 enum { POST_SU = 0, POST_SV, POST_N, POST_REFIT_SS, POST_REFIT_N, POST_INST_SS, POST_INST_N,
-       POST_FRAMES, POST_HE0 };
+       POST_FRAMES, POST_UNUSABLE, POST_HE0 };
 
 static void init_frame(starcal_calib_t *c, uint32_t k)
 {
@@ -1147,6 +1184,41 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
     double q[4] = {1.0, 0.0, 0.0, 0.0};
     if (used >= 2 && horn_quat(CM3(s3), q) == STARCAL_OK) {
         refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        // Gross-outlier screen: drop the worst star image while it is further than
+        // prescreen_px from the fit and refit (at most a third of the frame).
+        for (uint32_t round = 0; c->cfg.prescreen_px > 0.0 && round < used / 3u; ++round) {
+            double worst = 0.0;
+            uint32_t wi = 0;
+            double r3[3][3];
+            starcal_q_to_m3(q, r3);
+            for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
+                if (obs_rejected(c, i)) {
+                    continue;
+                }
+                const starcal_calib_obs_t *o = &c->data.obs[i];
+                double u[3];
+                double s[3];
+                double uv[2];
+                double e = 1e300;
+                if (star_dir(c, o->star, u) == STARCAL_OK) {
+                    starcal_m3_mulv(CM3(r3), u, s);
+                    if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
+                        STARCAL_OK) {
+                        e = hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
+                    }
+                }
+                if (e > worst) {
+                    worst = e;
+                    wi = i;
+                }
+            }
+            if (!(worst > c->cfg.prescreen_px)) {
+                break;
+            }
+            c->prescreen_bad[wi >> 3] = (uint8_t)(c->prescreen_bad[wi >> 3] | (1u << (wi & 7u)));
+            ++c->n_prescreen_bad;
+            refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        }
     }
     memcpy(c->q_si[k], q, sizeof q);
     memcpy(c->q_si_inst[k], q, sizeof q);
@@ -1224,6 +1296,9 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
             st = ba_obs(c, p, i, c->q_si[k], r, NULL, jl);
         }
         if (st != STARCAL_OK) {
+            // Not imaged at the solution (e.g. a misidentified star behind the sensor):
+            // it never entered the fit; count it with the rejected outliers.
+            c->post[POST_UNUSABLE] += 1.0;
             continue;
         }
         ++used;
@@ -1577,7 +1652,8 @@ static void build_result(starcal_calib_t *c)
     }
     r->frames_used = (uint32_t)(c->post[POST_FRAMES] + 0.5);
     r->iterations = lr->iterations;
-    r->outliers_rejected = lr->blocks_rejected;
+    r->outliers_rejected =
+        lr->blocks_rejected + c->n_prescreen_bad + (uint32_t)(c->post[POST_UNUSABLE] + 0.5);
     r->condition_number = lr->condition_number;
     r->n_est = n;
     for (uint32_t a = 0; a < n; ++a) {
@@ -1951,6 +2027,98 @@ starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf, size
         return STARCAL_ERR_CALIB_BLOB;
     }
     c->installed = m;
+    return STARCAL_OK;
+}
+
+/* ---- test hooks -------------------------------------------------------------------- */
+
+starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b, const double *x,
+                                          int want_j, starcal_lm_block_t *out, uint32_t *n_lm)
+{
+    if (c == NULL || x == NULL || out == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (c->magic != CALIB_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if ((c->state != ST_RUNNING && c->state != ST_DONE) || c->phase == PH_INIT) {
+        return STARCAL_ERR_STATE;
+    }
+    const uint32_t nb = (c->cfg.method == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
+    if (b >= nb) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (n_lm != NULL) {
+        *n_lm = c->n_lm;
+    }
+    // Mark the frame as already refitted so bundle adjustment keeps the stored attitude.
+    const int32_t saved_frame = c->last_frame;
+    const uint32_t saved_block = c->last_block;
+    if (c->cfg.method == STARCAL_CALIB_BA) {
+        c->last_frame = (int32_t)c->data.obs[b].frame;
+        c->last_block = (b > 0) ? b - 1u : 0u;
+        if (b == 0) {
+            c->last_frame = (int32_t)c->data.obs[b].frame;
+        }
+    }
+    if (c->cfg.method == STARCAL_CALIB_IAICM) {
+        if (want_j) {
+            double sl[STARCAL_CALIB_NSLOTS];
+            slot_values(c, x, sl);
+            camera_from_slots(c, sl, &c->iaicm_wcam);
+        }
+        c->iaicm_freeze = 1;
+    }
+    starcal_status_t st;
+    if (c->cfg.method == STARCAL_CALIB_BA && b == 0) {
+        // b <= last_block would force a refit: evaluate directly.
+        prep_t p;
+        prepare(c, x, &p);
+        double r[2];
+        double js[2][STARCAL_CALIB_NSLOTS];
+        double jl[2][3];
+        out->rows = 0;
+        st = ba_obs(c, &p, 0, c->q_si[c->data.obs[0].frame], r, js, jl);
+        if (st == STARCAL_OK) {
+            out->rows = 2;
+            out->group = c->data.obs[0].frame;
+            for (int a = 0; a < 2; ++a) {
+                out->r[a] = r[a];
+                for (uint32_t q = 0; q < c->n_lm; ++q) {
+                    out->j[a][q] = js[a][c->lm_to_slot[q]];
+                }
+                for (int d = 0; d < 3; ++d) {
+                    out->jl[a][d] = jl[a][d];
+                }
+            }
+        }
+        st = (st > 0) ? STARCAL_OK : st;
+    } else {
+        st = calib_eval(c, b, x, want_j, out);
+    }
+    c->last_frame = saved_frame;
+    c->last_block = saved_block;
+    c->iaicm_freeze = 0;
+    return st;
+}
+
+starcal_status_t starcal_calib_debug_x0(const starcal_calib_t *c, double *x, uint8_t *slots,
+                                        uint32_t *n_lm)
+{
+    if (c == NULL || x == NULL || slots == NULL || n_lm == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (c->magic != CALIB_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if ((c->state != ST_RUNNING && c->state != ST_DONE) || c->phase == PH_INIT) {
+        return STARCAL_ERR_STATE;
+    }
+    *n_lm = c->n_lm;
+    for (uint32_t i = 0; i < c->n_lm; ++i) {
+        x[i] = c->lm.prob.param[i].x0;
+        slots[i] = c->lm_to_slot[i];
+    }
     return STARCAL_OK;
 }
 

@@ -122,7 +122,7 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
 static void robust(const starcal_lm_t *lm, double t2, double *w, double *rho)
 {
     const double c = lm->opt.loss_k * lm->scale;
-    if (lm->pass == 0 || lm->opt.loss == STARCAL_LM_LOSS_NONE || !(c > 0.0)) {
+    if (lm->opt.loss == STARCAL_LM_LOSS_NONE || !(c > 0.0)) {
         *w = 1.0;
         *rho = t2;
         return;
@@ -394,6 +394,7 @@ static double diag_or_one(const starcal_lm_t *lm, uint32_t i)
 }
 
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why);
+static void start_scale(starcal_lm_t *lm);
 
 // Compute the next trial step, raising mu while the damped matrix is not positive
 // definite. Ends the pass on a tiny step or on divergence.
@@ -466,8 +467,14 @@ static void eval_done(starcal_lm_t *lm)
             return;
         }
         take_acc(lm);
-        if (lm->pass == 0) {
+        if (lm->pass == 0 && !lm->pass0_scaled) {
             lm->res.initial_cost = lm->cost;
+            if (lm->opt.loss != STARCAL_LM_LOSS_NONE && lm->r2_at_x > 0.0) {
+                // Robust scale at x0 before the first solve.
+                lm->pass0_scaled = 1;
+                start_scale(lm);
+                return;
+            }
         }
         // MNT Alg. 3.16: mu0 = tau max(a_ii); with Marquardt scaling the factor is tau.
         lm->mu = lm->opt.initial_tau;
@@ -525,23 +532,29 @@ static void eval_done(starcal_lm_t *lm)
 
 static void finalize(starcal_lm_t *lm);
 
-static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
+static void start_scale(starcal_lm_t *lm)
 {
-    lm->res.stop = why;
-    const int robust_on =
-        (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
-    if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED || !robust_on ||
-        lm->pass >= lm->opt.max_passes || !(lm->r2_at_x > 0.0)) {
-        finalize(lm);
-        return;
-    }
-    ++lm->pass;
     lm->rms_component = sqrt(lm->r2_at_x / (double)(lm->rows > 0 ? lm->rows : 1));
     lm->hist_max = 10.0 * lm->rms_component;
     memset(lm->hist, 0, sizeof lm->hist);
     lm->hist_count = 0;
     lm->phase = PH_SCALE;
     lm->next_block = 0;
+}
+
+static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
+{
+    lm->res.stop = why;
+    const int robust_on =
+        (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED ||
+        why == STARCAL_LM_STOP_MAX_ITER || !robust_on ||
+        lm->pass >= lm->opt.max_passes || !(lm->r2_at_x > 0.0)) {
+        finalize(lm);
+        return;
+    }
+    ++lm->pass;
+    start_scale(lm);
 }
 
 // Median of |r_i| from the histogram (linear within the bin) -> s = 1.4826 MAD.
@@ -562,7 +575,7 @@ static void scale_done(starcal_lm_t *lm)
     lm->scale = 1.4826 * med;
     lm->new_rejects = 0;
     lm->next_block = 0;
-    if (lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+    if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
         lm->phase = PH_REJECT;
     } else {
         lm->phase = PH_EVAL;
