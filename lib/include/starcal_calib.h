@@ -251,6 +251,20 @@ typedef struct starcal_calib_result {
     double dist_corner_sigma_px;        /**< 1σ distortion displacement at the worst corner */
 } starcal_calib_result_t;
 
+/** Stars per frame used by IAICM (2n-3 angles fit one LM block). */
+#define STARCAL_CALIB_IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
+
+/** IAICM per-frame scratch (private). */
+typedef struct starcal_calib_iaicm_scratch {
+    uint32_t idx[STARCAL_CALIB_IAICM_MAX_STARS];
+    double sdir[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double vdir[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double dsdt[STARCAL_CALIB_IAICM_MAX_STARS][3][7];
+    double dsduv[STARCAL_CALIB_IAICM_MAX_STARS][3][2];
+    double sw[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double dsduvw[STARCAL_CALIB_IAICM_MAX_STARS][3][2];
+} starcal_calib_iaicm_scratch_t;
+
 /** Context (caller-owned; large: keep it static). Fields are private. */
 typedef struct starcal_calib {
     uint32_t magic;
@@ -286,6 +300,10 @@ typedef struct starcal_calib {
     double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
     uint8_t prescreen_bad[(STARCAL_MAX_LM_BLOCKS + 7) / 8]; /* gross outliers at init */
     uint32_t n_prescreen_bad;
+    starcal_calib_iaicm_scratch_t iaicm;
+    double scr_a[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
+    double scr_b[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
+    double scr_cov[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS];
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;

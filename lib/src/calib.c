@@ -25,7 +25,7 @@ enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3 };
 #define DEG (K_PI / 180.0)
 #define REFIT_ITERS 8
 #define REFIT_TOL_RAD 1e-13
-#define IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
+#define IAICM_MAX_STARS STARCAL_CALIB_IAICM_MAX_STARS
 #define HANDEYE_MIN_ANGLE_RAD (2.0 * DEG)
 
 void starcal_calib_config_default(starcal_calib_config_t *cfg)
@@ -665,7 +665,8 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
                                     int want_j, starcal_lm_block_t *out)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
-    uint32_t idx[IAICM_MAX_STARS];
+    starcal_calib_iaicm_scratch_t *w = &c->iaicm;
+    uint32_t *idx = w->idx;
     uint32_t n = 0;
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs && n < IAICM_MAX_STARS; ++i) {
         if (!((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u)) {
@@ -676,12 +677,12 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
     if (n < 3) {
         return STARCAL_OK;
     }
-    double sdir[IAICM_MAX_STARS][3];
-    double vdir[IAICM_MAX_STARS][3];
-    double dsdt[IAICM_MAX_STARS][3][7];
-    double dsduv[IAICM_MAX_STARS][3][2];
-    double sw[IAICM_MAX_STARS][3];
-    double dsduvw[IAICM_MAX_STARS][3][2];
+    double(*sdir)[3] = w->sdir;
+    double(*vdir)[3] = w->vdir;
+    double(*dsdt)[3][7] = w->dsdt;
+    double(*dsduv)[3][2] = w->dsduv;
+    double(*sw)[3] = w->sw;
+    double(*dsduvw)[3][2] = w->dsduvw;
     double dummy[3][7];
     for (uint32_t a = 0; a < n; ++a) {
         const starcal_calib_obs_t *o = &c->data.obs[idx[a]];
@@ -1556,9 +1557,9 @@ static void build_result(starcal_calib_t *c)
     prepare(c, lr->x, &p);
     r->camera = p.cam;
     // Covariance: the LM's plus, for ACFCM, the gyro sandwich H⁻¹ M H⁻¹ (H unit-weight).
-    static double s_cov[STARCAL_LM_NMAX][STARCAL_LM_NMAX];
+    double(*s_cov)[STARCAL_LM_NMAX] = c->scr_cov;
     const uint32_t n = c->n_lm;
-    memcpy(s_cov, lr->cov, sizeof s_cov);
+    memcpy(s_cov, lr->cov, sizeof c->scr_cov);
     r->gyro_cov_included = 0;
     if (g->method == STARCAL_CALIB_ACFCM && g->gyro_cov) {
         const double bs2 = g->estimate_bias ? 0.0 : g->gyro_bias_sigma_rad_s * g->gyro_bias_sigma_rad_s;
@@ -1572,14 +1573,14 @@ static void build_result(starcal_calib_t *c)
                 mm[a * n + b] += bs2 * v;
             }
         }
-        double hl[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
+        double *hl = c->scr_a;
         for (uint32_t a = 0; a < n; ++a) {
             for (uint32_t b = 0; b < n; ++b) {
                 hl[a * n + b] = lr->h[a][b];
             }
         }
         if (starcal_mat_cholesky(n, hl) == STARCAL_OK) {
-            double hinv[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
+            double *hinv = c->scr_b;
             starcal_mat_chol_inverse(n, hl, hinv);
             for (uint32_t a = 0; a < n; ++a) {
                 for (uint32_t b = 0; b < n; ++b) {
