@@ -217,7 +217,7 @@ typedef struct starcal_calib_config {
 } starcal_calib_config_t;
 
 /** Result: everything CONVENTIONS §6's report needs. */
-typedef struct starcal_calib_result {
+typedef struct starcal_calib_result_s {
     starcal_calib_method_t method;
     starcal_calib_mounting_mode_t mounting_mode;
     starcal_calib_outcome_t status;

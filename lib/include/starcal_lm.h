@@ -114,7 +114,7 @@ typedef struct starcal_lm_problem {
 } starcal_lm_problem_t;
 
 /** Result (Ceres tiny_solver Summary shape plus the statistics calibration needs). */
-typedef struct starcal_lm_result {
+typedef struct starcal_lm_result_s {
     starcal_lm_stop_t stop;        /**< stop reason of the last pass */
     uint32_t iterations;           /**< accepted + rejected LM iterations, all passes */
     uint32_t passes;               /**< robust passes run after pass 0 */
