@@ -304,6 +304,10 @@ typedef struct starcal_calib {
     double scr_a[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
     double scr_b[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
     double scr_cov[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS];
+    double prep_x[STARCAL_MAX_LM_PARAMS]; /* parameters the model cache was built for */
+    uint32_t prep_gen;
+    double prep_store[192];       /* model terms at prep_x (private layout) */
+    double fcache_store[64];      /* frame-level model terms (private layout) */
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;

@@ -307,40 +307,71 @@ static void prepare(const starcal_calib_t *c, const double *x, prep_t *p)
 
 // Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
 // wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
-static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t i,
-                                  double r[2], double jslot[2][STARCAL_CALIB_NSLOTS],
-                                  double je[2][3])
+typedef struct {
+    uint32_t k;        // frame
+    uint32_t gen;      // prep generation it was computed for (0 = invalid)
+    double dc[3][3];   // ΔC = C_{G_k G_r}
+    double arel[3][3]; // A = C_{G_r G_0} (A_k - A_r)
+    double ev[3];      // e = A b
+    double ee[3][3];   // exp([e x])
+    double jla[3][3];  // J_l(e) A
+    double mm[3][3];   // C_SG ΔC            (valid when the frame has no time shift)
+    double pp[3][3];   // C_SG ΔC exp(e) C_SGᵀ = C_{S_k S_r}
+} fcache_t;
+
+_Static_assert(sizeof(prep_t) <= sizeof(((starcal_calib_t *)0)->prep_store), "prep_store too small");
+_Static_assert(sizeof(fcache_t) <= sizeof(((starcal_calib_t *)0)->fcache_store), "fcache too small");
+
+// Frame-level part of the ACFCM model (everything that does not depend on the star).
+static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, fcache_t *f)
 {
-    const starcal_calib_obs_t *o = &c->data.obs[i];
-    const uint32_t k = o->frame;
     const starcal_calib_frame_t *fr = &c->data.frames[k];
-    const uint32_t seg = fr->segment;
-    const uint32_t ref = c->seg_ref[seg];
-    double u[3];
-    const starcal_status_t st = star_dir(c, o->star, u);
-    if (st != STARCAL_OK) {
-        return st;
-    }
-    // ΔC = C_{G_k G_r} = C_{G_k G_0} C_{G_r G_0}ᵀ
+    const uint32_t ref = c->seg_ref[fr->segment];
     double ck[3][3];
     double cr[3][3];
-    double dc[3][3];
     starcal_q_to_m3(fr->q_gk_g0, ck);
     starcal_q_to_m3(c->data.frames[ref].q_gk_g0, cr);
-    starcal_m3_mult(CM3(ck), CM3(cr), dc);
-    // A = C_{G_r G_0} (A_k - A_r): bias integral relative to the reference frame.
-    double arel[3][3];
+    starcal_m3_mult(CM3(ck), CM3(cr), f->dc);
     double ad[3][3];
     for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) {
             ad[a][b] = c->a_k[k][a][b] - c->a_k[ref][a][b];
         }
     }
-    starcal_m3_mul(CM3(cr), CM3(ad), arel);
-    double ev[3];
-    starcal_m3_mulv(CM3(arel), p->bias, ev);
-    double ee[3][3];
-    m3_exp(ev, ee);
+    starcal_m3_mul(CM3(cr), CM3(ad), f->arel);
+    starcal_m3_mulv(CM3(f->arel), p->bias, f->ev);
+    m3_exp(f->ev, f->ee);
+    double jle[3][3];
+    so3_jl(f->ev, jle);
+    starcal_m3_mul(CM3(jle), CM3(f->arel), f->jla);
+    double t[3][3];
+    starcal_m3_mul(CM3(p->c_sg), CM3(f->dc), f->mm);
+    starcal_m3_mul(CM3(f->mm), CM3(f->ee), t);
+    starcal_m3_mult(CM3(t), CM3(p->c_sg), f->pp);
+    f->k = k;
+}
+
+// Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
+// wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
+// `fc` caches the frame-level terms (recomputed when its frame or generation differs).
+static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t gen,
+                                  fcache_t *fc, uint32_t i, double r[2],
+                                  double jslot[2][STARCAL_CALIB_NSLOTS], double je[2][3])
+{
+    const starcal_calib_obs_t *o = &c->data.obs[i];
+    const uint32_t k = o->frame;
+    const uint32_t seg = c->data.frames[k].segment;
+    double u[3];
+    const starcal_status_t st = star_dir(c, o->star, u);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (fc->gen != gen || fc->k != k || gen == 0) {
+        acfcm_frame(c, p, k, fc);
+        fc->gen = gen;
+    }
+    double(*dc)[3] = fc->dc;
+    double(*ee)[3] = fc->ee;
     // z = C_{S_r I} u, w = C_SGᵀ z, w' = exp(e) w, y = ΔC w' (G_k), s = C_SG R y.
     double z[3];
     double w[3];
@@ -385,14 +416,20 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
         }
     }
     // M = C_SG R ΔC (maps G_r to S_k); P = M exp(e) C_SGᵀ = C_{S_k S_r}.
-    double m1[3][3];
-    double mm[3][3];
-    double pp[3][3];
-    double tmp[3][3];
-    starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
-    starcal_m3_mul(CM3(m1), CM3(dc), mm);
-    starcal_m3_mul(CM3(mm), CM3(ee), tmp);
-    starcal_m3_mult(CM3(tmp), CM3(p->c_sg), pp);
+    double mm_l[3][3];
+    double pp_l[3][3];
+    double(*mm)[3] = fc->mm;
+    double(*pp)[3] = fc->pp;
+    if (tau != 0.0) {
+        double m1[3][3];
+        double tmp[3][3];
+        starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
+        starcal_m3_mul(CM3(m1), CM3(dc), mm_l);
+        starcal_m3_mul(CM3(mm_l), CM3(ee), tmp);
+        starcal_m3_mult(CM3(tmp), CM3(p->c_sg), pp_l);
+        mm = mm_l;
+        pp = pp_l;
+    }
     // Reference attitude: ∂s/∂a = P (-[z x]) J_l(a).
     double zk[3][3];
     double dsa[3][3];
@@ -428,12 +465,8 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
     double jse[2][3];
     m23_mul33(CM3(js), CM3(dse), jse);
     // Bias: ∂s/∂b = ∂s/∂e J_l(e) A.
-    double jle[3][3];
-    double jla[3][3];
     double dsb[3][3];
-    so3_jl(ev, jle);
-    starcal_m3_mul(CM3(jle), CM3(arel), jla);
-    starcal_m3_mul(CM3(dse), CM3(jla), dsb);
+    starcal_m3_mul(CM3(dse), CM3(fc->jla), dsb);
     double jsb[2][3];
     m23_mul33(CM3(js), CM3(dsb), jsb);
     // Time offset: ∂s/∂dt = C_SG (ω x R y).
@@ -778,27 +811,33 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
     if (c->cfg.method != STARCAL_CALIB_IAICM && ((c->prescreen_bad[b >> 3] >> (b & 7u)) & 1u)) {
         return STARCAL_OK;
     }
-    prep_t p;
-    prepare(c, x, &p);
+    prep_t *pc = (prep_t *)(void *)c->prep_store;
+    if (c->prep_gen == 0 || memcmp(c->prep_x, x, sizeof(double) * c->n_lm) != 0) {
+        prepare(c, x, pc);
+        memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
+        c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+    }
+    const prep_t *pp = pc;
+    fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
     if (c->cfg.method == STARCAL_CALIB_IAICM) {
-        return iaicm_frame(c, &p, b, want_j, out);
+        return iaicm_frame(c, pp, b, want_j, out);
     }
     double r[2];
     double js[2][STARCAL_CALIB_NSLOTS];
     double jl[2][3];
     starcal_status_t st;
     if (c->cfg.method == STARCAL_CALIB_ACFCM) {
-        st = acfcm_obs(c, &p, b, r, want_j ? js : NULL, NULL);
+        st = acfcm_obs(c, pp, c->prep_gen, fc, b, r, want_j ? js : NULL, NULL);
     } else if (c->cfg.method == STARCAL_CALIB_LAB) {
-        st = lab_obs(c, &p, b, r, want_j ? js : NULL);
+        st = lab_obs(c, pp, b, r, want_j ? js : NULL);
     } else {
         const uint32_t k = c->data.obs[b].frame;
         if ((int32_t)k != c->last_frame || b <= c->last_block) {
-            refit_frame(c, &p.cam, k, c->q_si[k], NULL, NULL);
+            refit_frame(c, &pp->cam, k, c->q_si[k], NULL, NULL);
             c->last_frame = (int32_t)k;
         }
         c->last_block = b;
-        st = ba_obs(c, &p, b, c->q_si[k], r, want_j ? js : NULL, jl);
+        st = ba_obs(c, pp, b, c->q_si[k], r, want_j ? js : NULL, jl);
         out->group = k;
     }
     if (st < 0) {
@@ -983,6 +1022,8 @@ static starcal_status_t build_problem(starcal_calib_t *c)
     p.n_blocks = (m == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
     c->last_frame = -1;
     c->last_block = 0;
+    c->prep_gen = 0;
+    ((fcache_t *)(void *)c->fcache_store)->gen = 0;
     return starcal_lm_init(&c->lm, &c->cfg.lm, &p);
 }
 
@@ -1279,6 +1320,8 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     const int gyro = (m == STARCAL_CALIB_ACFCM && c->cfg.gyro_cov);
     double bk[STARCAL_MAX_LM_PARAMS][3];
     memset(bk, 0, sizeof bk);
+    fcache_t fcl;
+    fcl.gen = 0;
     uint32_t used = 0;
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
         if (obs_rejected(c, i)) {
@@ -1290,7 +1333,7 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         double jl[2][3];
         starcal_status_t st = 1;
         if (m == STARCAL_CALIB_ACFCM) {
-            st = acfcm_obs(c, p, i, r, gyro ? js : NULL, gyro ? je : NULL);
+            st = acfcm_obs(c, p, 1u, &fcl, i, r, gyro ? js : NULL, gyro ? je : NULL);
         } else if (m == STARCAL_CALIB_LAB) {
             st = lab_obs(c, p, i, r, NULL);
         } else if (m == STARCAL_CALIB_BA) {

@@ -252,14 +252,13 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
         for (uint32_t r = 0; r < b->rows; ++r) {
             const double *jr = b->j[r];
             const double wr = w * b->r[r];
+            // Upper triangle of H += w j jᵀ, g += w j r (rank-1 update per row).
             for (uint32_t i = 0; i < n; ++i) {
                 const double wji = w * jr[i];
+                double *hrow = &h[i * n];
                 g[i] += jr[i] * wr;
-                if (wji == 0.0) {
-                    continue;
-                }
                 for (uint32_t k = i; k < n; ++k) {
-                    h[i * n + k] += wji * jr[k];
+                    hrow[k] += wji * jr[k];
                 }
             }
             if (nl > 0) {

@@ -6,3 +6,4 @@ if(Ceres_FOUND)
   target_include_directories(test_calib_ceres PRIVATE ${CMAKE_CURRENT_LIST_DIR}
     ${PROJECT_SOURCE_DIR}/benchmarks/calib)
 endif()
+include(${PROJECT_SOURCE_DIR}/benchmarks/calib/calib_bench.cmake)
