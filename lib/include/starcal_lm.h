@@ -49,7 +49,7 @@ extern "C" {
 /** Maximum parameter count (== STARCAL_MAX_LM_PARAMS from starcal_config.h). */
 #define STARCAL_LM_NMAX STARCAL_MAX_LM_PARAMS
 
-/** Robust loss on a block's residual norm t = |r_b| with scale c = k s. */
+/** Robust loss on a block's residual norm t = |r_b| with c = loss_k s sqrt(m_b). */
 typedef enum starcal_lm_loss {
     STARCAL_LM_LOSS_NONE = 0,   /**< rho(t^2) = t^2 */
     STARCAL_LM_LOSS_HUBER = 1,  /**< t^2 for t <= c, 2 c t - c^2 beyond */
@@ -75,7 +75,7 @@ typedef struct starcal_lm_options {
     double cost_tol;           /**< relative cost decrease bound; default 1e-14 */
     double initial_tau;        /**< mu0 = tau max(D); default 1e-4, in (0, 1e6] */
     starcal_lm_loss_t loss;    /**< default STARCAL_LM_LOSS_HUBER */
-    double loss_k;             /**< c = loss_k s; default 1.345 (Huber 95 % efficiency) */
+    double loss_k;             /**< c = loss_k s sqrt(m_b); default 2.0 (2 % of Gaussian 2-row blocks down-weighted) */
     double reject_sigma;       /**< reject |r_b| > reject_sigma s sqrt(m_b); 0 = off; default 5 */
     uint32_t max_passes;       /**< robust passes after pass 0, 0..20; default 4 */
 } starcal_lm_options_t;

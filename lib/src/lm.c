@@ -34,7 +34,7 @@ void starcal_lm_options_default(starcal_lm_options_t *opt)
     opt->cost_tol = 1e-14;
     opt->initial_tau = 1e-4;
     opt->loss = STARCAL_LM_LOSS_HUBER;
-    opt->loss_k = 1.345;
+    opt->loss_k = 2.0;
     opt->reject_sigma = 5.0;
     opt->max_passes = 4;
 }
@@ -119,9 +119,11 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
 }
 
 // Robust weight w and loss rho for a block with squared norm t2 (scale c, c > 0).
-static void robust(const starcal_lm_t *lm, double t2, double *w, double *rho)
+static void robust(const starcal_lm_t *lm, double t2, uint32_t rows, double *w, double *rho)
 {
-    const double c = lm->opt.loss_k * lm->scale;
+    // Threshold on the block norm scaled by sqrt(rows): for a 2-row star image and
+    // loss_k = 2, c = 2.83 s, so about 2 % of Gaussian blocks are down-weighted.
+    const double c = lm->opt.loss_k * lm->scale * sqrt((double)rows);
     if (lm->opt.loss == STARCAL_LM_LOSS_NONE || !(c > 0.0)) {
         *w = 1.0;
         *rho = t2;
@@ -241,7 +243,7 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     }
     double w = 1.0;
     double rho = t2;
-    robust(lm, t2, &w, &rho);
+    robust(lm, t2, b->rows, &w, &rho);
     if (nl > 0 && (!lm->grp_open || lm->grp_id != b->group)) {
         grp_close(lm);
         grp_reset(lm, b->group);
