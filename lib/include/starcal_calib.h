@@ -30,11 +30,14 @@
  *   unprojected measured direction and v the catalogue direction; whitened with the
  *   Cholesky factor of their covariance propagated from the centroid noise (first
  *   order, at the current parameters).
- * - Rotation table (paper §2.2 eqs. 4-7): `s_S = C_ST C_TL(θ1, θ2) u_L(β, γ)` with
- *   `C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ` (outer axis x of the lab turned by θ1 carries the inner axis
- *   y turned by θ2; Rx, Ry as CONVENTIONS §2), `u_L = (cos γ sin β, sin γ, cos γ cos β)`
- *   (β = γ = 0 is the sensor's boresight at zero table angles). The table angles are
- *   per frame in starcal_calib_data_t.table_rad.
+ * - Rotation table (paper §2.2 eqs. 4-7, the same model as the simulator's `lab`
+ *   preset, docs/scenario.md): `s_S = C_ST C_TL(θ1, θ2) u_L(β, γ)` with
+ *   `C_TL = Ry(-θ2) Rx(-θ1)` (the paper's R2(θ2) R1(θ1): outer axis x turned by θ1 carries
+ *   the inner axis y turned by θ2; Rx, Ry as CONVENTIONS §2) and the paper's
+ *   `u_L = (cos β cos γ, sin β cos γ, sin γ)` in the table base frame (γ near 90° is the
+ *   boresight at zero table angles; β, γ start from the frame nearest zero angles).
+ *   C_ST is the mounting slot (q_sg holds q_ST, the simulator's C_SR). The table angles
+ *   are per frame in starcal_calib_data_t.table_rad.
  * - Bundle adjustment: every frame has its own attitude C_{S_k I} (initialised by the
  *   q-method from the initial camera), eliminated per frame (variable projection: the
  *   attitude is refitted by Gauss–Newton for the current intrinsics before each frame's

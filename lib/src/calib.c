@@ -497,10 +497,10 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     const double *th = c->data.table_rad[o->frame];
     const double beta = p->sl[STARCAL_CALIB_SLOT_LAB_BETA];
     const double gam = p->sl[STARCAL_CALIB_SLOT_LAB_GAMMA];
-    // u_L(β, γ) = (cos γ sin β, sin γ, cos γ cos β); C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ.
-    const double ul[3] = {cos(gam) * sin(beta), sin(gam), cos(gam) * cos(beta)};
-    const double dub[3] = {cos(gam) * cos(beta), 0.0, -cos(gam) * sin(beta)};
-    const double dug[3] = {-sin(gam) * sin(beta), cos(gam), -sin(gam) * cos(beta)};
+    // Paper eq. 4: u_L(β, γ) = (cos β cos γ, sin β cos γ, sin γ); C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ.
+    const double ul[3] = {cos(beta) * cos(gam), sin(beta) * cos(gam), sin(gam)};
+    const double dub[3] = {-sin(beta) * cos(gam), cos(beta) * cos(gam), 0.0};
+    const double dug[3] = {-cos(beta) * sin(gam), -sin(beta) * sin(gam), cos(gam)};
     const double ex[3] = {th[0], 0.0, 0.0};
     const double ey[3] = {0.0, th[1], 0.0};
     double rx[3][3];
@@ -946,6 +946,53 @@ static int cfg_ok(const starcal_calib_config_t *g)
     return 1;
 }
 
+// Lab: initial collimator direction from the star image of the frame with the smallest
+// table angles, u_L = C_TL(θ)ᵀ C_ST0ᵀ s (s unprojected with the initial camera);
+// β = atan2(y, x), γ = asin(z); γ is kept 1e-6 rad off ±90° where β is undefined.
+static void lab_initial_direction(const starcal_calib_t *c, double bg[2])
+{
+    bg[0] = 0.0;
+    bg[1] = 0.5 * K_PI - 1e-3;
+    uint32_t best = 0;
+    double bmin = 1e300;
+    for (uint32_t k = 0; k < c->data.n_frames; ++k) {
+        const double a = fabs(c->data.table_rad[k][0]) + fabs(c->data.table_rad[k][1]);
+        if (a < bmin && c->data.frames[k].n_obs > 0) {
+            bmin = a;
+            best = k;
+        }
+    }
+    const starcal_calib_obs_t *o = &c->data.obs[c->data.frames[best].first_obs];
+    double s[3];
+    if (starcal_camera_unproject(&c->init_model.camera, (double)o->u_px, (double)o->v_px, s) !=
+        STARCAL_OK) {
+        return;
+    }
+    const double ex[3] = {c->data.table_rad[best][0], 0.0, 0.0};
+    const double ey[3] = {0.0, c->data.table_rad[best][1], 0.0};
+    double rx[3][3];
+    double ry[3][3];
+    double rxy[3][3];
+    double cst[3][3];
+    m3_exp(ex, rx);
+    m3_exp(ey, ry);
+    starcal_m3_mul(CM3(rx), CM3(ry), rxy);
+    starcal_q_to_m3(c->q_sg0, cst);
+    double t[3];
+    double ul[3];
+    starcal_m3_tmulv(CM3(cst), s, t);
+    starcal_m3_mulv(CM3(rxy), t, ul);
+    bg[0] = atan2(ul[1], ul[0]);
+    const double z = ul[2] > 1.0 ? 1.0 : (ul[2] < -1.0 ? -1.0 : ul[2]);
+    bg[1] = asin(z);
+    const double lim = 0.5 * K_PI - 1e-6;
+    if (bg[1] > lim) {
+        bg[1] = lim;
+    } else if (bg[1] < -lim) {
+        bg[1] = -lim;
+    }
+}
+
 static uint32_t add_slot(starcal_calib_t *c, starcal_lm_problem_t *p, uint32_t slot, double x0,
                          double prior_mean, double prior_sigma)
 {
@@ -1008,8 +1055,10 @@ static starcal_status_t build_problem(starcal_calib_t *c)
         }
     }
     if (m == STARCAL_CALIB_LAB) {
-        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_BETA, 0.0, 0.0, 0.0);
-        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_GAMMA, 0.0, 0.0, 0.0);
+        double bg[2];
+        lab_initial_direction(c, bg);
+        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_BETA, bg[0], 0.0, 0.0);
+        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_GAMMA, bg[1], 0.0, 0.0);
     }
     if (!ok) {
         return STARCAL_ERR_CAPACITY;

@@ -249,7 +249,7 @@ static inline void sim_lab(sim_t *s, uint32_t grid, double noise, uint64_t seed,
     starcal_q_to_m3(q_st, c_st);
     const double b = beta_gamma[0];
     const double g = beta_gamma[1];
-    const double ul[3] = {cos(g) * sin(b), sin(g), cos(g) * cos(b)};
+    const double ul[3] = {cos(b) * cos(g), sin(b) * cos(g), sin(g)}; /* paper eq. 4 */
     const double half = 6.5 * SIM_DEG;
     for (uint32_t i = 0; i < grid; ++i) {
         for (uint32_t j = 0; j < grid; ++j) {

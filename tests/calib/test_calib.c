@@ -11,6 +11,7 @@
 #define TOL_F_MM 1e-5        // issue #8: focal length on noise-free data
 #define TOL_DIST_REL 0.01    // issue #8: each distortion term to 1 % of its value
 #define TOL_MOUNT_RAD 1e-7   // mounting on noise-free data (0.02")
+#define TOL_LAB_MOUNT_RAD 1e-6 // lab: one star per frame, float centroids (0.2")
 #define TOL_JAC_REL 2e-5     // analytic vs central-difference Jacobian, relative to row scale
 #define STEP_BUDGET 3000u    // star images per step call
 
@@ -192,7 +193,7 @@ static void test_iaicm_recovers_truth(void **state)
 static void test_lab_recovers_truth(void **state)
 {
     (void)state;
-    const double bg[2] = {0.4 * SIM_DEG, -0.3 * SIM_DEG};
+    const double bg[2] = {30.0 * SIM_DEG, 89.5 * SIM_DEG}; // the simulator's lab preset
     const double p_st[3] = {0.2 * SIM_DEG, -0.1 * SIM_DEG, 30.0 * SIM_DEG};
     double m[3][3];
     double q_st[4];
@@ -214,9 +215,13 @@ static void test_lab_recovers_truth(void **state)
     assert_int_equal(run(&g_cal, &cfg, &d, &g_res), STARCAL_OK);
     assert_int_equal(g_res.status, STARCAL_CALIB_CONVERGED);
     check_truth(&g_res, &g_sim.cam_true);
-    SC_ASSERT_NEAR(g_res.lab_beta_gamma_rad[0], bg[0], TOL_MOUNT_RAD);
-    SC_ASSERT_NEAR(g_res.lab_beta_gamma_rad[1], bg[1], TOL_MOUNT_RAD);
-    assert_true(q_angle(g_res.q_sg, q_st) < TOL_MOUNT_RAD);
+    // Near the pole (γ = 89.5°) β alone is weakly defined: compare the direction.
+    const double be = g_res.lab_beta_gamma_rad[0];
+    const double ge = g_res.lab_beta_gamma_rad[1];
+    const double ue[3] = {cos(be) * cos(ge), sin(be) * cos(ge), sin(ge)};
+    const double ut[3] = {cos(bg[0]) * cos(bg[1]), sin(bg[0]) * cos(bg[1]), sin(bg[1])};
+    assert_true(starcal_v3_angle(ue, ut) < TOL_MOUNT_RAD);
+    assert_true(q_angle(g_res.q_sg, q_st) < TOL_LAB_MOUNT_RAD);
 }
 
 // Analytic Jacobian rows vs central differences at the initial point, for a sample of
@@ -224,7 +229,7 @@ static void test_lab_recovers_truth(void **state)
 static void jacobian_check(starcal_calib_method_t method, int estimate_all)
 {
     if (method == STARCAL_CALIB_LAB) {
-        const double bg[2] = {0.4 * SIM_DEG, -0.3 * SIM_DEG};
+        const double bg[2] = {30.0 * SIM_DEG, 89.5 * SIM_DEG}; // the simulator's lab preset
         const double q_st[4] = {1.0, 0.0, 0.0, 0.0};
         sim_lab(&g_sim, 9u, 0.0, 2u, bg, q_st);
     } else {
