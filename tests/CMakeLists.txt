@@ -1,5 +1,11 @@
 # Host tests. Unit tests are CMocka executables, one per module, under tests/unit/;
 # cross-checks against Eigen/OpenCV/Ceres live in tests/host/.
+# Data the tests read (in the repo: samples of the independent simulator, real images).
+set(STARCAL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(STARCAL_SAMPLES_DIR ${STARCAL_TEST_DATA_DIR}/samples)
+set(STARCAL_REAL_DIR ${STARCAL_TEST_DATA_DIR}/real)
+set(STARCAL_SHARED_DIR ${STARCAL_TEST_DATA_DIR})  # holds samples/ and real/ like shared/
+
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 find_package(Eigen3 3.3 REQUIRED CONFIG)
