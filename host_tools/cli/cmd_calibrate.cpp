@@ -604,9 +604,12 @@ void print_summary(const starcal_report::CalibReport &rep, const Run &run, const
     line("p2", rep.camera.p2, rep.sigma.p2, "mm^-1", rep.initial_camera.p2);
     std::printf("  mounting (%s): Euler p = (%.4f, %.4f, %.4f) deg\n", rep.mounting_mode.c_str(),
                 rep.mounting_euler_deg[0], rep.mounting_euler_deg[1], rep.mounting_euler_deg[2]);
-    std::printf("  residual RMS (u, v): %.4f, %.4f px (per-frame refit before: %.4f, %.4f px)\n",
-                rep.residual_rms_px[0], rep.residual_rms_px[1], rep.initial_residual_rms_px[0],
-                rep.initial_residual_rms_px[1]);
+    std::printf("  residual RMS (u, v): %.4f, %.4f px", rep.residual_rms_px[0], rep.residual_rms_px[1]);
+    if (rep.method != "lab") {
+        std::printf(" (initial camera, per-frame attitude refit: %.4f, %.4f px)",
+                    rep.initial_residual_rms_px[0], rep.initial_residual_rms_px[1]);
+    }
+    std::printf("\n");
     std::printf("  stars used %ld, frames used %ld, iterations %ld, condition number %.3g\n",
                 rep.stars_used, rep.frames_used, rep.iterations, rep.condition_number);
     std::string fl;
@@ -699,7 +702,8 @@ int run(const std::vector<std::string> &argv)
                   r.res.camera.p.q2, r.res.camera.p.p1, r.res.camera.p.p2};
     cal.mounting_q_sg = rep.mounting_q_sg;
     starcal_io::write_sensor_json(a.out + "/sensor_calibrated.json", cal);
-    if (a.plots && a.method != "lab") {
+    const bool plots = a.plots && a.method != "lab";  // lab data: one star per frame
+    if (plots) {
         starcal_report::plot_residual_maps(a.out + "/residuals_map.png", before, after, ds.sensor.width,
                                            ds.sensor.height);
         std::vector<starcal_report::Point2> single, all;
@@ -733,7 +737,7 @@ int run(const std::vector<std::string> &argv)
             std::fclose(f);
         }
     } else if (!a.quiet) {
-        print_summary(rep, r, a.out, a.plots);
+        print_summary(rep, r, a.out, plots);
     }
     return rep.accepted ? starcal_cli::kExitOk : starcal_cli::kExitNoResult;
 }
