@@ -228,15 +228,17 @@ std::string image_path(const Dataset &ds, const Frame &frame);
 
 SensorJson read_sensor_json(const std::string &path);
 Truth read_truth_json(const std::string &path);
-/// Checks ids unique and >= 0, t_s strictly increasing; image cells non-empty.
-/// `has_image` (may be null) receives whether the image column is present.
+/// Checks ids unique and >= 0, t_s strictly increasing; image cells non-empty and each
+/// image file present (relative to the directory of `path`). `has_image` (may be null)
+/// receives whether the image column is present.
 std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image = nullptr);
 /// t_s strictly increasing, >= 1 row.
 std::vector<GyroSample> read_gyro_csv(const std::string &path);
 std::vector<GyroIncrement> read_gyro_inc_csv(const std::string &path);
 std::vector<Velocity> read_velocity_csv(const std::string &path);
 /// The readers below check each frame id against `frames` (present, rows in frames.csv
-/// order; one row per frame where the file has one row per frame).
+/// order; at most one row per frame except in centroids.csv and matches.csv). Each needs
+/// >= 1 row, except matches.csv.
 std::vector<Centroid> read_centroids_csv(const std::string &path,
                                          const std::vector<Frame> &frames);
 std::vector<TableRow> read_table_csv(const std::string &path, const std::vector<Frame> &frames);
