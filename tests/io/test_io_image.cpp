@@ -16,6 +16,7 @@ namespace {
 constexpr int kW = 37;  // odd sizes catch row-stride mistakes
 constexpr int kH = 23;
 constexpr double kTolLumaDn = 1.0;   // OpenCV's fixed-point BGR->GRAY vs the formula
+constexpr double kTolLuma16Dn = 2.0;  // the same at 16 bits (1.3 DN seen: 3e-5 relative)
 constexpr double kTolJpegDn = 3.0;   // JPEG quality 100 on a smooth 8-bit ramp
 int g_checks = 0;
 
@@ -89,6 +90,39 @@ int main()
     ++g_checks;
     check(c.width == kW && c.height == kH && c.bit_depth == 8 && worst <= kTolLumaDn,
           "colour PNG read as luminance (worst " + std::to_string(worst) + " DN)");
+
+    // 16-bit colour and 8-bit colour with alpha.
+    cv::Mat bgr16(kH, kW, CV_16UC3);
+    cv::Mat bgra(kH, kW, CV_8UC4);
+    for (int v = 0; v < kH; ++v) {
+        for (int u = 0; u < kW; ++u) {
+            bgr16.at<cv::Vec3w>(v, u) = cv::Vec3w(pattern16(u, v), pattern16(v, u),
+                                                  static_cast<uint16_t>(u * 1000));
+            const cv::Vec3b p = bgr.at<cv::Vec3b>(v, u);
+            bgra.at<cv::Vec4b>(v, u) = cv::Vec4b(p[0], p[1], p[2], static_cast<uint8_t>(v));
+        }
+    }
+    cv::imwrite(tmp.file("colour16.png"), bgr16);
+    cv::imwrite(tmp.file("colour_alpha.png"), bgra);
+    const starcal_io::Image16 c16 = starcal_io::load_image(tmp.file("colour16.png"));
+    const starcal_io::Image16 ca = starcal_io::load_image(tmp.file("colour_alpha.png"));
+    double worst16 = 0.0;
+    double worst_a = 0.0;
+    for (int v = 0; v < kH; ++v) {
+        for (int u = 0; u < kW; ++u) {
+            const cv::Vec3w p = bgr16.at<cv::Vec3w>(v, u);
+            const double luma = 0.299 * p[2] + 0.587 * p[1] + 0.114 * p[0];
+            worst16 = std::fmax(worst16,
+                                std::fabs(c16.data[static_cast<size_t>(v * kW + u)] - luma));
+            worst_a = std::fmax(worst_a, std::fabs(static_cast<double>(ca.data[static_cast<size_t>(v * kW + u)]) -
+                                                   c.data[static_cast<size_t>(v * kW + u)]));
+        }
+    }
+    g_checks += 2;
+    check(c16.bit_depth == 16 && c16.width == kW && worst16 <= kTolLuma16Dn,
+          "16-bit colour PNG read as 16-bit luminance (worst " + std::to_string(worst16) + " DN)");
+    check(ca.bit_depth == 8 && ca.height == kH && worst_a == 0.0,
+          "colour PNG with alpha: luminance of the colour, alpha ignored");
 
     const starcal_io::Image16 j = starcal_io::load_image(tmp.file("ramp.jpg"));
     worst = 0.0;
