@@ -30,11 +30,14 @@
  *   unprojected measured direction and v the catalogue direction; whitened with the
  *   Cholesky factor of their covariance propagated from the centroid noise (first
  *   order, at the current parameters).
- * - Rotation table (paper §2.2 eqs. 4-7): `s_S = C_ST C_TL(θ1, θ2) u_L(β, γ)` with
- *   `C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ` (outer axis x of the lab turned by θ1 carries the inner axis
- *   y turned by θ2; Rx, Ry as CONVENTIONS §2), `u_L = (cos γ sin β, sin γ, cos γ cos β)`
- *   (β = γ = 0 is the sensor's boresight at zero table angles). The table angles are
- *   per frame in starcal_calib_data_t.table_rad.
+ * - Rotation table (paper §2.2 eqs. 4-7, the same model as the simulator's `lab`
+ *   preset, docs/scenario.md): `s_S = C_ST C_TL(θ1, θ2) u_L(β, γ)` with
+ *   `C_TL = Ry(-θ2) Rx(-θ1)` (the paper's R2(θ2) R1(θ1): outer axis x turned by θ1 carries
+ *   the inner axis y turned by θ2; Rx, Ry as CONVENTIONS §2) and the paper's
+ *   `u_L = (cos β cos γ, sin β cos γ, sin γ)` in the table base frame (γ near 90° is the
+ *   boresight at zero table angles; β, γ start from the frame nearest zero angles).
+ *   C_ST is the mounting slot (q_sg holds q_ST, the simulator's C_SR). The table angles
+ *   are per frame in starcal_calib_data_t.table_rad.
  * - Bundle adjustment: every frame has its own attitude C_{S_k I} (initialised by the
  *   q-method from the initial camera), eliminated per frame (variable projection: the
  *   attitude is refitted by Gauss–Newton for the current intrinsics before each frame's
@@ -206,10 +209,14 @@ typedef struct starcal_calib_config {
     double dist_limit_px;                   /**< default 100 */
     double cond_max;                        /**< default 1e14 (see RESULTS.md for values met) */
     double min_rotation_rad;                /**< default 10° */
+    double prescreen_px;                    /**< drop star images further than this from the
+                                                 per-frame attitude fit with the initial
+                                                 camera (gross misidentifications), > 0;
+                                                 0 = off; default 20 px */
 } starcal_calib_config_t;
 
 /** Result: everything CONVENTIONS §6's report needs. */
-typedef struct starcal_calib_result {
+typedef struct starcal_calib_result_s {
     starcal_calib_method_t method;
     starcal_calib_mounting_mode_t mounting_mode;
     starcal_calib_outcome_t status;
@@ -242,6 +249,20 @@ typedef struct starcal_calib_result {
     double correlation[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /**< in est_slot order */
     double dist_corner_sigma_px;        /**< 1σ distortion displacement at the worst corner */
 } starcal_calib_result_t;
+
+/** Stars per frame used by IAICM (2n-3 angles fit one LM block). */
+#define STARCAL_CALIB_IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
+
+/** IAICM per-frame scratch (private). */
+typedef struct starcal_calib_iaicm_scratch {
+    uint32_t idx[STARCAL_CALIB_IAICM_MAX_STARS];
+    double sdir[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double vdir[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double dsdt[STARCAL_CALIB_IAICM_MAX_STARS][3][7];
+    double dsduv[STARCAL_CALIB_IAICM_MAX_STARS][3][2];
+    double sw[STARCAL_CALIB_IAICM_MAX_STARS][3];
+    double dsduvw[STARCAL_CALIB_IAICM_MAX_STARS][3][2];
+} starcal_calib_iaicm_scratch_t;
 
 /** Context (caller-owned; large: keep it static). Fields are private. */
 typedef struct starcal_calib {
@@ -276,6 +297,18 @@ typedef struct starcal_calib {
     double gyro_sdt;
     double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
     double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
+    uint8_t prescreen_bad[(STARCAL_MAX_LM_BLOCKS + 7) / 8]; /* gross outliers at init */
+    uint32_t n_prescreen_bad;
+    starcal_calib_iaicm_scratch_t iaicm;
+    double scr_a[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
+    double scr_b[STARCAL_MAX_LM_PARAMS * STARCAL_MAX_LM_PARAMS];
+    double scr_cov[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS];
+    double prep_x[STARCAL_MAX_LM_PARAMS]; /* parameters the model cache was built for */
+    uint32_t prep_gen;
+    double prep_store[192];       /* model terms at prep_x (private layout) */
+    double fcache_store[64];      /* frame-level model terms (private layout) */
+    uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
+    starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;
     starcal_calib_result_t res;
 } starcal_calib_t;
@@ -375,6 +408,29 @@ STARCAL_WUR starcal_status_t starcal_calib_save(const starcal_calib_t *c, uint8_
  */
 STARCAL_WUR starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf,
                                                size_t len);
+
+/**
+ * @brief Test/tool hook: evaluate LM block `b` (a star image; IAICM: a frame) of the
+ * running or finished solve at LM parameter vector `x` (n_lm values in est order). For
+ * bundle adjustment the stored per-frame attitude is used as is (no refit), so the
+ * Jacobian is the partial one; for IAICM the whitening is held at the parameters of the
+ * last call with want_j = 1 (the LM treats it as fixed within a linearisation).
+ * Allowed once the LM phase has begun.
+ * @param n_lm output: number of LM parameters (may be NULL).
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE,
+ *         STARCAL_ERR_RANGE (b out of range), or the star callback's status.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b,
+                                                     const double *x, int want_j,
+                                                     starcal_lm_block_t *out, uint32_t *n_lm);
+
+/**
+ * @brief Test/tool hook: the LM parameter vector at the start of the LM phase (x0) and
+ * the slot of each entry. @param x output of STARCAL_MAX_LM_PARAMS doubles.
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE.
+ */
+STARCAL_WUR starcal_status_t starcal_calib_debug_x0(const starcal_calib_t *c, double *x, uint8_t *slots,
+                                   uint32_t *n_lm);
 
 /** @return the CONVENTIONS §6 name of flag bit `bit` ("insufficient_rotation", ...), or "". */
 const char *starcal_calib_flag_name(uint32_t bit);

@@ -24,30 +24,36 @@
  * φ(σ) = α(σ) + ½ ∫ α×w dt
  *      = h Σ a_i σ^{i+1}/(i+1) + (h²/2) Σ_{i<j} (a_i×a_j)(1/(i+1) - 1/(j+1)) σ^{i+j+2}/(i+j+2)
  * ```
- * (the φ×(φ×w) and second Picard terms cancel at O(h⁴) and are O(|w|²|ẇ|h⁵) after) and
+ * (the φ×(φ×w)/12 term and the next Picard term cancel at their leading order, h⁴) and
  * `q_{G(t_n+σh) G_ref} = exp(-φ(σ)) ⊗ q_{G(t_n) G_ref}` (starcal_q_exp convention,
  * exp(θ) = (cos(|θ|/2), sin(|θ|/2) θ/|θ|)). The same polynomial and formula with σ < 1
  * give the attitude between samples, so interpolation has the integrator's order.
  * With a stencil of 2 (w linear between rate samples; for increments w constant, no
- * coning term) the global error is O(h²); with 4, O(h⁴); with 6 (default), O(h⁶): for a
- * 1° half-cone coning motion at 1 Hz sampled at 100 Hz the default drifts about 4e-6″
- * per second (benchmarks/gyro/RESULTS.md). For increments the stencil-4 step is the
+ * coning term) the global error is O(h²); with 4, O(h⁴); with 6 (default), O(h⁶)
+ * (measured by step halving in tests/gyro/test_gyro.c): for a 1° half-cone coning motion
+ * at 1 Hz sampled at 100 Hz the default is off by 3.8e-5″ after 500 s, stencil 4 by
+ * 0.047″, stencil 2 by 65″ (benchmarks/gyro/RESULTS.md). For increments the stencil-4 step is the
  * polynomial form of the classical multi-sample coning compensation; the increment over
  * the interval is reproduced exactly (φ(1) = Δθ + coning term).
  *
  * Latency: the attitude at stamps up to the L-th newest sample is final; the last L
  * intervals are evaluated provisionally with a one-sided stencil and become final when
- * L more samples arrive. Wait L samples past a frame time for the final value.
+ * L more samples arrive (at a segment's start, once `stencil` samples exist). Wait until
+ * a frame time is <= the final time of starcal_gyro_span() for the final value.
  *
  * Segments and statuses. Samples form a segment while each is strictly after the
- * previous one and the interval is <= max_gap_s. A gap (accepted sample, integration
- * restarted: STARCAL_ERR_GYRO_GAP) or a saturated sample (refused, segment ended:
- * STARCAL_ERR_GYRO_SATURATED) breaks the segment: attitudes are then relative to the new
- * segment's first sample and the segment counter increments; attitudes from different
- * segments cannot be related (close the correlation window). A duplicate or earlier stamp
- * (STARCAL_ERR_GYRO_TIME) or a NaN/Inf value (STARCAL_ERR_NONFINITE) refuses the sample;
- * for rate input the segment continues (a skipped rate sample only widens the interval),
- * for increment input the segment is ended too (the angle it carried is lost).
+ * previous one and the interval is <= max_gap_s. A sample after a longer gap
+ * (STARCAL_ERR_GYRO_GAP) or a saturated sample (STARCAL_ERR_GYRO_SATURATED) is refused
+ * and ENDS the segment: the ended segment stays readable (queries, span, prediction, its
+ * last intervals now evaluated as final with one-sided stencils) so that the frames it
+ * covers can still be read, and the next accepted sample starts a new segment (re-submit
+ * the gap sample to start it there): attitudes are then relative to the new segment's
+ * first sample and the segment counter increments. Attitudes from different segments
+ * cannot be related: close the correlation window (STARCAL_WINDOW_CLOSED_GYRO_GAP).
+ * A duplicate or earlier stamp (STARCAL_ERR_GYRO_TIME) or a NaN/Inf value
+ * (STARCAL_ERR_NONFINITE) refuses the sample; for rate input the segment continues (a
+ * skipped rate sample only widens the interval, and the gap rule applies to it), for
+ * increment input the segment is ended too (the angle it carried is lost).
  * A refused sample never changes any attitude already computed.
  *
  * Times: samples are stamped on the gyro clock [us]; queries take camera time [us] and
@@ -69,6 +75,10 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** Largest |time| accepted for a stamp or a query [us] (2^62 us, 146,000 years): any
+ * difference of two such times fits in int64. */
+#define STARCAL_GYRO_MAX_ABS_TIME_US ((int64_t)1 << 62)
 
 /** What a sample holds. */
 typedef enum starcal_gyro_input {
@@ -154,15 +164,17 @@ STARCAL_WUR starcal_status_t starcal_gyro_init(starcal_gyro_t *g,
  * @param g initialised context.
  * @param t_us gyro-clock stamp [us].
  * @param v rate [rad/s] or increment [rad] in G (per cfg.input), non-NULL.
- * @return STARCAL_OK (taken);
- *   STARCAL_ERR_GYRO_GAP (taken, but more than max_gap_s after the previous sample: a
- *   new segment starts with this sample and the earlier history is dropped);
- *   STARCAL_ERR_GYRO_SATURATED (refused; the segment is ended, the next sample starts a
- *   new one);
+ * @return STARCAL_OK (taken; if the previous segment had ended, this sample starts a
+ *   new one and the old history is dropped);
+ *   STARCAL_ERR_GYRO_GAP (refused: more than max_gap_s after the previous sample; the
+ *   segment is ended and stays readable; re-submit the sample to start the new segment);
+ *   STARCAL_ERR_GYRO_SATURATED (refused: a |component| above saturation_rad_s; the
+ *   segment is ended, the next sample starts a new one);
  *   STARCAL_ERR_GYRO_TIME (refused: stamp not after the previous one; increments: the
  *   segment is ended);
  *   STARCAL_ERR_NONFINITE (refused: NaN/Inf value; increments: the segment is ended);
- *   STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT.
+ *   STARCAL_ERR_RANGE (refused: |t_us| >= STARCAL_GYRO_MAX_ABS_TIME_US; increments: the
+ *   segment is ended); STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT.
  *   The first sample of every segment only sets its time origin (an increment's angle
  *   over the preceding unknown interval is not used).
  */
@@ -178,8 +190,8 @@ STARCAL_WUR starcal_status_t starcal_gyro_add(starcal_gyro_t *g, int64_t t_us,
  * @param w_g_rad_s NULL or output: the model rate w_G at t [rad/s] (bias-corrected).
  * @return STARCAL_OK; STARCAL_ERR_GYRO_OUT_OF_SPAN (t before the oldest sample whose
  *   stencil is still in the history, or after the newest sample, or no segment with two
- *   samples); STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_RANGE,
- *   STARCAL_ERR_NONFINITE.
+ *   samples); STARCAL_ERR_RANGE (|dt_s| > 1, |t_cam_us| >= STARCAL_GYRO_MAX_ABS_TIME_US);
+ *   STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_NONFINITE.
  */
 STARCAL_WUR starcal_status_t starcal_gyro_attitude_at(const starcal_gyro_t *g, int64_t t_cam_us,
                                                       double dt_s, double q_g_gref[4],
