@@ -11,7 +11,7 @@ out=benchmarks/RESULTS.md
   echo "each section gives the exact command that produced its figures. Machine: the"
   echo "project's 2-core Debian 12 x86_64 host unless a section says otherwise; Cortex-M"
   echo "figures are QEMU instruction counts (\`-icount\`), not cycles."
-  for area in port catalog sim gyro centroid identify calib pipeline robustness; do
+  for area in port catalog io sim gyro centroid identify calib acfn fw real robustness; do
     f=benchmarks/$area/RESULTS.md
     [ -f "$f" ] || continue
     echo
