@@ -16,6 +16,18 @@
 #define TOL_FORMULA 1e-15     // a closed-form sigma or time recomputed in the test
 #define ARCSEC (STARCAL_PI / 648000.0)
 
+// Span of the closed-form runs: the 500 s at 100 Hz. On a core without a double
+// FPU (Cortex-M4F under QEMU, software double) the same checks run over 100 s (and the
+// irregular-interval run over 20 s) so the firmware test stays within its time limit;
+// the full spans run on the host and on the Cortex-M7.
+#if defined(__ARM_FP) && !(__ARM_FP & 8)
+#define LONG_SPAN_S 100.0
+#define IRREGULAR_SPAN_S 20.0
+#else
+#define LONG_SPAN_S 500.0
+#define IRREGULAR_SPAN_S 100.0
+#endif
+
 #define CONE_BETA_RAD (STARCAL_PI / 180.0) // 1 deg half-cone angle
 #define CONE_OMEGA (2.0 * STARCAL_PI)      // 1 Hz coning
 
@@ -171,24 +183,26 @@ static double run_motion(const motion_t *m, starcal_gyro_input_t input, uint32_t
 static const motion_t k_const = {0, {0.0123, -0.0174533, 0.0051}};
 static const motion_t k_cone = {1, {0.0, 0.0, 0.0}};
 
-static void test_constant_rate_500s(void **state)
+static void test_constant_rate_long_span(void **state)
 {
     (void)state;
-    const double e_rate = run_motion(&k_const, STARCAL_GYRO_RATE, 6u, 10000, 500.0, 0.0);
-    const double e_inc = run_motion(&k_const, STARCAL_GYRO_INCREMENT, 6u, 10000, 500.0, 0.0);
-    print_message("constant rate 500 s: rate %.3g\", increment %.3g\"\n", e_rate / ARCSEC,
-                  e_inc / ARCSEC);
+    const double e_rate = run_motion(&k_const, STARCAL_GYRO_RATE, 6u, 10000, LONG_SPAN_S, 0.0);
+    const double e_inc =
+        run_motion(&k_const, STARCAL_GYRO_INCREMENT, 6u, 10000, LONG_SPAN_S, 0.0);
+    print_message("constant rate %.0f s: rate %.3g\", increment %.3g\"\n", LONG_SPAN_S,
+                  e_rate / ARCSEC, e_inc / ARCSEC);
     assert_true(e_rate <= TOL_ATT_ARCSEC * ARCSEC);
     assert_true(e_inc <= TOL_ATT_ARCSEC * ARCSEC);
 }
 
-static void test_coning_500s_rate_and_increment(void **state)
+static void test_coning_long_span_rate_and_increment(void **state)
 {
     (void)state;
-    const double e_rate = run_motion(&k_cone, STARCAL_GYRO_RATE, 6u, 10000, 500.0, 0.0);
-    const double e_inc = run_motion(&k_cone, STARCAL_GYRO_INCREMENT, 6u, 10000, 500.0, 0.0);
-    print_message("coning 1 deg 1 Hz 500 s: rate %.3g\", increment %.3g\"\n", e_rate / ARCSEC,
-                  e_inc / ARCSEC);
+    const double e_rate = run_motion(&k_cone, STARCAL_GYRO_RATE, 6u, 10000, LONG_SPAN_S, 0.0);
+    const double e_inc =
+        run_motion(&k_cone, STARCAL_GYRO_INCREMENT, 6u, 10000, LONG_SPAN_S, 0.0);
+    print_message("coning 1 deg 1 Hz %.0f s: rate %.3g\", increment %.3g\"\n", LONG_SPAN_S,
+                  e_rate / ARCSEC, e_inc / ARCSEC);
     assert_true(e_rate <= TOL_ATT_ARCSEC * ARCSEC);
     assert_true(e_inc <= TOL_ATT_ARCSEC * ARCSEC);
 }
@@ -197,10 +211,12 @@ static void test_coning_irregular_intervals(void **state)
 {
     (void)state;
     // Intervals vary by +-30 % around 10 ms.
-    const double e_rate = run_motion(&k_cone, STARCAL_GYRO_RATE, 6u, 10000, 100.0, 0.3);
-    const double e_inc = run_motion(&k_cone, STARCAL_GYRO_INCREMENT, 6u, 10000, 100.0, 0.3);
-    print_message("coning, irregular 100 s: rate %.3g\", increment %.3g\"\n",
-                  e_rate / ARCSEC, e_inc / ARCSEC);
+    const double e_rate =
+        run_motion(&k_cone, STARCAL_GYRO_RATE, 6u, 10000, IRREGULAR_SPAN_S, 0.3);
+    const double e_inc =
+        run_motion(&k_cone, STARCAL_GYRO_INCREMENT, 6u, 10000, IRREGULAR_SPAN_S, 0.3);
+    print_message("coning, irregular %.0f s: rate %.3g\", increment %.3g\"\n",
+                  IRREGULAR_SPAN_S, e_rate / ARCSEC, e_inc / ARCSEC);
     assert_true(e_rate <= TOL_ATT_ARCSEC * ARCSEC);
     assert_true(e_inc <= TOL_ATT_ARCSEC * ARCSEC);
 }
@@ -592,8 +608,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_config_validation),
-        cmocka_unit_test(test_constant_rate_500s),
-        cmocka_unit_test(test_coning_500s_rate_and_increment),
+        cmocka_unit_test(test_constant_rate_long_span),
+        cmocka_unit_test(test_coning_long_span_rate_and_increment),
         cmocka_unit_test(test_coning_irregular_intervals),
         cmocka_unit_test(test_error_order_by_step_halving),
         cmocka_unit_test(test_increment_reproduced_exactly),
