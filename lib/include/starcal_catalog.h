@@ -274,8 +274,9 @@ STARCAL_WUR starcal_status_t starcal_catalog_zenith(const starcal_site_t *site, 
  * (Sky & Telescope 72, 70, 1986; Meeus, Astronomical Algorithms, 2nd ed., eq. 16.4)
  * with Meeus' zenith offset so that R(90 deg) = 0 and his pressure/temperature factor:
  *   R [arcmin] = (1.02 cot(h + 10.3/(h + 5.11)) + 0.0019279) (P/1010) (283/(273 + T)),
- * h in degrees. Agrees with the Pulkovo/Garfinkel tables to ~4" at all elevations; the
- * formula's own error vs a real atmosphere is mostly proportional to R.
+ * h in degrees. Consistent with Bennett's formula to ~5"; about 5 % above the Pulkovo
+ * tables at mid elevations (60.9" vs 58.0" at 45 deg), an error nearly proportional to R
+ * (see docs/catalog.md for what that means for a calibration).
  *
  * @param elev_true_rad true elevation [rad], -1 deg..90 deg.
  * @param pressure_hpa  [hPa], 100..1100.
@@ -306,6 +307,33 @@ STARCAL_WUR starcal_status_t starcal_catalog_refract(const starcal_site_t *site,
                                                     const double zenith_i[3],
                                                     const double u_i[3], double u_app[3],
                                                     double *refraction_rad);
+
+/** starcal_apparent_t::flags: apply stellar aberration from v_obs_km_s. */
+#define STARCAL_APPARENT_ABERRATION 0x0001u
+/** starcal_apparent_t::flags: apply refraction with site and zenith_i. */
+#define STARCAL_APPARENT_REFRACTION 0x0002u
+
+/** What turns a catalogue direction into the observed one (CONVENTIONS §5). */
+typedef struct starcal_apparent {
+    uint32_t flags;        /**< STARCAL_APPARENT_* bits; 0 = catalogue direction unchanged */
+    double v_obs_km_s[3];  /**< observer velocity, ICRS [km/s] (ABERRATION) */
+    starcal_site_t site;   /**< site (REFRACTION: pressure, temperature, height) */
+    double zenith_i[3];    /**< local zenith, ICRS, at the frame time (REFRACTION), from
+                                starcal_catalog_zenith */
+} starcal_apparent_t;
+
+/**
+ * @brief Apparent direction of a catalogue star: aberration first (barycentric to the
+ * observer's frame), then refraction of that direction (starcal_catalog_aberrate,
+ * starcal_catalog_refract), as selected by @p cfg->flags.
+ * @param cfg   corrections; not NULL.
+ * @param u_i   catalogue direction, ICRS; not NULL.
+ * @param u_app apparent unit vector (may alias u_i); not NULL.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_CONFIG (unknown flag bits); any status
+ *   of starcal_catalog_aberrate / starcal_catalog_refract.
+ */
+STARCAL_WUR starcal_status_t starcal_catalog_apparent(const starcal_apparent_t *cfg,
+                                                     const double u_i[3], double u_app[3]);
 
 #ifdef __cplusplus
 }
