@@ -1,9 +1,8 @@
 starcal_unit_test(test_gyro SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_gyro.c LABELS "gyro;firmware")
 
-# Host test of propagation on datasets (the shared paper_sample and synthetic ones) and of
-# the `starcal propagate` CLI. Needs the CLI and the shared samples.
-set(STARCAL_SAMPLES_DIR "/work/shared/samples" CACHE PATH
-  "Directory holding the shared sample datasets (paper_sample, lis_sample)")
+# Host test of propagation on datasets (the independent simulator's paper_sample in
+# ${STARCAL_SAMPLES_DIR}, set by tests/CMakeLists.txt, and synthetic ones) and of the
+# `starcal propagate` CLI.
 if(TARGET starcal_cli AND EXISTS "${STARCAL_SAMPLES_DIR}/paper_sample/gyro.csv")
   add_executable(test_propagate ${CMAKE_CURRENT_LIST_DIR}/test_propagate.cpp)
   target_include_directories(test_propagate PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
