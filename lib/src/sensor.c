@@ -181,15 +181,28 @@ starcal_status_t starcal_sensor_feed_gyro(starcal_sensor_t *s, int64_t t_us, con
     const starcal_status_t st = starcal_gyro_add(&s->gyro, t_us, v);
     if (st == STARCAL_ERR_GYRO_GAP || st == STARCAL_ERR_GYRO_SATURATED) {
         ++s->sum.gyro_breaks;
-        // Tracking across a break would use an attitude from another segment.
+        // The old segment stays readable until a sample starts the next one: frames
+        // waiting for it get what it has, and tracking restarts (an attitude of another
+        // segment cannot be propagated).
+        sensor_flush_pending(s, 1);
         s->have_last = 0;
+        if (st == STARCAL_ERR_GYRO_GAP) {
+            // The sample after a gap is refused but valid: it starts the new segment.
+            // Frames of that segment then close the window (sensor_flush_pending).
+            const starcal_status_t st2 = starcal_gyro_add(&s->gyro, t_us, v);
+            if (st2 != STARCAL_OK) {
+                ++s->sum.gyro_refused;
+            }
+        } else {
+            ++s->sum.gyro_refused;
+        }
+        return st;
     }
-    if (st != STARCAL_OK && st != STARCAL_ERR_GYRO_GAP) {
+    if (st != STARCAL_OK) {
         ++s->sum.gyro_refused;
+        return st;
     }
-    if (st == STARCAL_OK || st == STARCAL_ERR_GYRO_GAP) {
-        sensor_flush_pending(s, 0);
-    }
+    sensor_flush_pending(s, 0);
     return st;
 }
 
