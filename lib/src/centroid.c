@@ -18,8 +18,6 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 // sqrt(1 - 2*3*phi(3) / (1 - 2*Phi(-3))) = 0.98658 (clipped-sigma correction).
 #define CLIP_K 3.0f
 #define CLIP_SIGMA_CORR 0.98658f
-// 1.4826 * MAD estimates a Gaussian sigma (MAD = 0.67449 sigma).
-#define MAD_TO_SIGMA 1.4826f
 #define SQRT2 1.4142135623730951
 #define INV_SQRT_2PI 0.3989422804014327
 // Gauss fit: bounds, iteration limits and the convergence step [px].
@@ -172,10 +170,12 @@ static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
 DEFINE_SELECT_KTH(select_kth, uint16_t)
 DEFINE_SELECT_KTH(select_kth_f, float)
 
-// Tile statistics: median and MAD of the subsample, then two rounds of 3-sigma clipping
-// (mean and corrected standard deviation of the samples within 3 sigma). The noise is the
-// upper-side width q84 - median instead when the lower side is clipped (q16 is the
-// minimum and median - q16 is less than half as wide): a background clipped at 0.
+// Tile statistics from the subsample: median and the 15.87th / 84.13th percentiles
+// (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then two rounds
+// of 3-sigma clipping about the running centre (integer sums; mean and standard
+// deviation of the kept samples, the latter corrected for the clipping). When the lower
+// side is clipped (q16 is the minimum and median - q16 is less than half of
+// q84 - median: a sky clipped at 0 in dark 8-bit frames) the noise is q84 - median.
 static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
 {
     const starcal_frame_view_t *f = &ctx->frame;
@@ -188,50 +188,61 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     const uint32_t offx = (s / 2u < x1 - x0) ? s / 2u : 0u;
     const uint32_t offy = (s / 2u < y1 - y0) ? s / 2u : 0u;
     uint32_t n = 0u;
+    uint16_t vmin = 0xFFFFu;
+    uint16_t *smp = ctx->samples;
     for (uint32_t y = y0 + offy; y < y1; y += s) {
-        for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
-            const uint32_t v = px_at(f, x, y);
-            ctx->samples[n++] = (uint16_t)v;
+        const size_t row = (size_t)y * f->stride_px;
+        if (f->data8 != NULL) {
+            for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
+                smp[n] = f->data8[row + x];
+                vmin = smp[n] < vmin ? smp[n] : vmin;
+                ++n;
+            }
+        } else {
+            for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
+                smp[n] = f->data16[row + x];
+                vmin = smp[n] < vmin ? smp[n] : vmin;
+                ++n;
+            }
         }
     }
     STARCAL_ASSERT(n > 0u);
-    const uint16_t med = select_kth(ctx->samples, n, n / 2u);
-    // One-sided widths: the 84.13th / 15.87th percentiles are median +- 1 sigma for a
-    // Gaussian. The upper one stays honest when the lower side is clipped at 0 (dark
-    // 8-bit frames), where the MAD collapses.
-    const uint16_t q84 = select_kth(ctx->samples, n, (uint32_t)(((uint64_t)n * 8413u) / 10000u));
-    const uint16_t q16 = select_kth(ctx->samples, n, (uint32_t)(((uint64_t)n * 1587u) / 10000u));
-    const uint16_t q0 = select_kth(ctx->samples, n, 0u);
-    for (uint32_t i = 0u; i < n; ++i) {
-        const int32_t d = (int32_t)ctx->samples[i] - (int32_t)med;
-        ctx->samples_dev[i] = (uint16_t)(d < 0 ? -d : d);
-    }
-    const uint16_t mad = select_kth(ctx->samples_dev, n, n / 2u);
+    // After the median select, [0, n/2) <= median <= (n/2, n): the other percentiles
+    // are selected within one half each.
+    const uint32_t km = n / 2u;
+    const uint16_t med = select_kth(smp, n, km);
+    const uint32_t k16 = (uint32_t)(((uint64_t)n * 1587u) / 10000u);
+    const uint32_t k84 = (uint32_t)(((uint64_t)n * 8413u) / 10000u);
+    const uint16_t q16 = (k16 < km) ? select_kth(smp, km, k16) : med;
+    const uint16_t q84 = (k84 > km) ? select_kth(smp + km + 1u, n - km - 1u, k84 - km - 1u) : med;
     const float floor_sigma = ctx->cfg.min_noise_adu;
+    const float upper = (float)(q84 - med), lower = (float)(med - q16);
     float c = (float)med;
-    float sig = MAD_TO_SIGMA * (float)mad;
+    float sig = 0.5f * (upper + lower);
     if (sig < floor_sigma) {
         sig = floor_sigma;
     }
     for (int round = 0; round < 2; ++round) {
-        const float lo = c - CLIP_K * sig;
-        const float hi = c + CLIP_K * sig;
-        double s1 = 0.0;
-        double s2 = 0.0;
+        const float lo_f = c - CLIP_K * sig;
+        const float hi_f = c + CLIP_K * sig;
+        const uint32_t lo = lo_f <= 0.0f ? 0u : (uint32_t)lo_f + 1u;
+        const uint32_t hi = hi_f >= 65535.0f ? 65535u : (uint32_t)hi_f;
+        uint32_t s1 = 0u;
+        uint64_t s2 = 0u;
         uint32_t m = 0u;
         for (uint32_t i = 0u; i < n; ++i) {
-            const float v = (float)ctx->samples[i];
+            const uint32_t v = smp[i];
             if (v >= lo && v <= hi) {
-                s1 += (double)v;
-                s2 += (double)v * (double)v;
+                s1 += v;
+                s2 += (uint64_t)v * v;
                 ++m;
             }
         }
         if (m == 0u) {
             break;
         }
-        const double mean = s1 / (double)m;
-        double var = s2 / (double)m - mean * mean;
+        const double mean = (double)s1 / (double)m;
+        double var = (double)s2 / (double)m - mean * mean;
         if (var < 0.0) {
             var = 0.0;
         }
@@ -241,11 +252,7 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
             sig = floor_sigma;
         }
     }
-    // Lower side clipped (its 16th percentile is the minimum, and it is much narrower
-    // than the upper side): trust the upper side. A crowded field skews the upper side
-    // too, but keeps a Gaussian lower tail below q16.
-    const float upper = (float)(q84 - med), lower = (float)(med - q16);
-    if (q16 == q0 && lower < 0.5f * upper && sig < upper) {
+    if (q16 == vmin && lower < 0.5f * upper && sig < upper) {
         sig = upper;
     }
     ctx->tile_bg[ty * ctx->tiles_x + tx] = c;
@@ -323,8 +330,9 @@ static void row_levels(starcal_centroid_ctx_t *ctx, uint32_t y)
         const float bg = (1.0f - wy) * ctx->tile_bg[y0 * nx + tx] + wy * ctx->tile_bg[y1 * nx + tx];
         const float nz =
             (1.0f - wy) * ctx->tile_noise[y0 * nx + tx] + wy * ctx->tile_noise[y1 * nx + tx];
-        ctx->row_bg[tx] = (int32_t)floorf(bg);
-        ctx->row_thr[tx] = (int32_t)floorf(bg + k * nz);
+        // bg and the threshold are >= 0, so truncation is floor (no libm call per tile).
+        ctx->row_bg[tx] = (int32_t)bg;
+        ctx->row_thr[tx] = (int32_t)(bg + k * nz);
         ctx->row_noise[tx] = nz;
     }
 }
@@ -792,7 +800,8 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
 }
 
 // The pixel scan of one row for either pixel type. Pixels are compared against the
-// integer threshold of their tile column; only on-pixels do any further work.
+// integer threshold of their tile column; the off-pixel stretch between runs is skipped
+// 8 pixels per step (compare and branch only), and only on-pixels do any further work.
 #define SCAN_ROW_BODY(PIX)                                                               \
     do {                                                                                 \
         uint32_t x = 0u;                                                                 \
@@ -803,18 +812,34 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
             const int32_t thr = ctx->row_thr[tx];                                        \
             const int32_t bgi = ctx->row_bg[tx];                                         \
             const uint32_t xe = (tx + 1u) * t < w ? (tx + 1u) * t : w;                  \
-            for (; x < xe; ++x) {                                                        \
-                const int32_t val = (int32_t)(PIX)[x];                                   \
-                if (val > thr) {                                                         \
-                    if (!in_run) {                                                       \
-                        in_run = 1;                                                      \
-                        run_x0 = x;                                                      \
-                        rsum.sw = 0;                                                     \
-                        rsum.swx = 0;                                                    \
-                        rsum.swxx = 0;                                                   \
-                        rsum.peak = 0u;                                                  \
-                        rsum.peak_x = x;                                                 \
-                        rsum.n_sat = 0u;                                                 \
+            while (x < xe) {                                                             \
+                if (!in_run) {                                                           \
+                    while (x + 8u <= xe && (int32_t)(PIX)[x] <= thr &&                   \
+                           (int32_t)(PIX)[x + 1u] <= thr && (int32_t)(PIX)[x + 2u] <= thr && \
+                           (int32_t)(PIX)[x + 3u] <= thr && (int32_t)(PIX)[x + 4u] <= thr && \
+                           (int32_t)(PIX)[x + 5u] <= thr && (int32_t)(PIX)[x + 6u] <= thr && \
+                           (int32_t)(PIX)[x + 7u] <= thr) {                              \
+                        x += 8u;                                                         \
+                    }                                                                    \
+                    while (x < xe && (int32_t)(PIX)[x] <= thr) {                         \
+                        ++x;                                                             \
+                    }                                                                    \
+                    if (x >= xe) {                                                       \
+                        break;                                                           \
+                    }                                                                    \
+                    in_run = 1;                                                          \
+                    run_x0 = x;                                                          \
+                    rsum.sw = 0;                                                         \
+                    rsum.swx = 0;                                                        \
+                    rsum.swxx = 0;                                                       \
+                    rsum.peak = 0u;                                                      \
+                    rsum.peak_x = x;                                                     \
+                    rsum.n_sat = 0u;                                                     \
+                }                                                                        \
+                for (; x < xe; ++x) {                                                    \
+                    const int32_t val = (int32_t)(PIX)[x];                               \
+                    if (val <= thr) {                                                    \
+                        break;                                                           \
                     }                                                                    \
                     const int64_t wt = (int64_t)(val - bgi);                             \
                     const int64_t xx = (int64_t)x;                                       \
@@ -828,9 +853,11 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
                     if ((uint32_t)val >= sat) {                                          \
                         ++rsum.n_sat;                                                    \
                     }                                                                    \
-                } else if (in_run) {                                                     \
+                }                                                                        \
+                if (x < xe) {                                                            \
                     in_run = 0;                                                          \
                     end_run(ctx, &rs, y, run_x0, x - 1u, &rsum);                         \
+                    ++x;                                                                 \
                 }                                                                        \
             }                                                                            \
         }                                                                                \
