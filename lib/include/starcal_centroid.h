@@ -223,6 +223,8 @@ typedef struct starcal_centroid_ctx {
     double ax_e[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_dc[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_ds[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
+    double ax_t[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
+    float wgt[(2 * STARCAL_CENTROID_MAX_FIT_HALF + 1) * (2 * STARCAL_CENTROID_MAX_FIT_HALF + 1)];
     uint8_t have_result;
 } starcal_centroid_ctx_t;
 

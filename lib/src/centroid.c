@@ -23,7 +23,7 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 // Gauss fit: bounds, iteration limits and the convergence step [px].
 #define FIT_MAX_ITER 30
 #define FIT_MAX_TRIES 8
-#define FIT_STEP_TOL_PX 1e-6
+#define FIT_STEP_TOL_PX 1e-4
 #define FIT_SIGMA_MIN_PX 0.2
 #define FIT_SIGMA_MAX_PX 8.0
 #define WIN_MAX_ITER 30
@@ -953,34 +953,24 @@ static void axis_terms(double c, double s, int32_t start, uint32_t n, double *e,
     }
 }
 
-// Weighted chi^2 of the model with parameters p = (x, y, F, s, B) over the window; the
-// weights come from the model `pw` (variance noise^2 + star signal / gain).
-static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const double p[5],
-                       const double pw[5], double noise2, double inv_gain)
+// Weighted chi^2 of the model with parameters p = (x, y, F, s, B) over the window with
+// the per-pixel weights ctx->wgt of the current iteration (trial axis terms in ax_t).
+static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const double p[5])
 {
-    double *ex = ctx->ax_e[0];
-    double *ey = ctx->ax_e[1];
+    double *ex = ctx->ax_t[0];
+    double *ey = ctx->ax_t[1];
     axis_terms(p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
     axis_terms(p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
-    // Weights need the model at pw: recompute its axis terms into the derivative rows.
-    double *wx = ctx->ax_dc[0];
-    double *wy = ctx->ax_dc[1];
-    axis_terms(pw[0], pw[3], wd->xa, wd->nx, wx, NULL, NULL);
-    axis_terms(pw[1], pw[3], wd->ya, wd->ny, wy, NULL, NULL);
     double chi2 = 0.0;
     for (uint32_t j = 0u; j < wd->ny; ++j) {
         for (uint32_t i = 0u; i < wd->nx; ++i) {
-            const float d = ctx->win[j * wd->nx + i];
+            const uint32_t k = j * wd->nx + i;
+            const float d = ctx->win[k];
             if (d < 0.0f) {
                 continue;
             }
-            double sig = pw[2] * wx[i] * wy[j];
-            if (sig < 0.0) {
-                sig = 0.0;
-            }
-            const double wt = 1.0 / (noise2 + sig * inv_gain);
             const double r = (double)d - (p[4] + p[2] * ex[i] * ey[j]);
-            chi2 += wt * r * r;
+            chi2 += (double)ctx->wgt[k] * r * r;
         }
     }
     return chi2;
@@ -1030,6 +1020,7 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
                     sig = 0.0;
                 }
                 const double wt = 1.0 / (noise2 + sig * inv_gain);
+                ctx->wgt[j * wd->nx + i] = (float)wt;
                 const double r = (double)d - (p[4] + p[2] * e);
                 const double jr[5] = {p[2] * dxc[i] * ey[j], p[2] * ex[i] * dyc[j], e,
                                       p[2] * (dxs[i] * ey[j] + ex[i] * dys[j]), 1.0};
@@ -1069,7 +1060,7 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
                 lambda *= 10.0;
                 continue;
             }
-            const double chi2n = fit_chi2(ctx, wd, pn, p, noise2, inv_gain);
+            const double chi2n = fit_chi2(ctx, wd, pn);
             if (chi2n <= chi2) {
                 memcpy(p, pn, sizeof pn);
                 lambda = lambda > 1e-9 ? lambda * 0.1 : lambda;
