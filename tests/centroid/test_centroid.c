@@ -106,6 +106,14 @@ static starcal_frame_view_t view16(const uint16_t *d, uint32_t w, uint32_t h, ui
     return f;
 }
 
+static starcal_frame_view_t view8(const uint8_t *d, uint32_t w, uint32_t h)
+{
+    starcal_frame_view_t f = view16(NULL, w, h, w);
+    f.data8 = d;
+    f.bit_depth = 8;
+    return f;
+}
+
 static void init_ctx(starcal_centroid_method_t m)
 {
     starcal_centroid_config_t cfg;
@@ -493,13 +501,7 @@ static void test_tiny_frames(void **state)
         assert_int_equal(res.n_spots, 0);
     }
     g_f8[0] = 255;
-    starcal_frame_view_t f8;
-    memset(&f8, 0, sizeof f8);
-    f8.data8 = g_f8;
-    f8.width_px = 1;
-    f8.height_px = 1;
-    f8.stride_px = 1;
-    f8.bit_depth = 8;
+    const starcal_frame_view_t f8 = view8(g_f8, 1, 1);
     assert_int_equal(starcal_centroid_run(&g_ctx, &f8, &res), STARCAL_OK);
     assert_int_equal(res.n_spots, 0);
     // 1 x N and N x 1 strips with a bright pixel pair.
@@ -603,13 +605,7 @@ static void test_8bit_frame(void **state)
         g_f8[i] = (uint8_t)(v < 0.0 ? 0.0 : (v > 255.0 ? 255.0 : v));
     }
     init_ctx(STARCAL_CENTROID_GAUSS_FIT);
-    starcal_frame_view_t f;
-    memset(&f, 0, sizeof f);
-    f.data8 = g_f8;
-    f.width_px = w;
-    f.height_px = h;
-    f.stride_px = w;
-    f.bit_depth = 8;
+    const starcal_frame_view_t f = view8(g_f8, w, h);
     starcal_centroid_result_t res;
     assert_int_equal(starcal_centroid_run(&g_ctx, &f, &res), STARCAL_OK);
     assert_int_equal(res.n_spots, 1);
