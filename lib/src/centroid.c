@@ -18,6 +18,8 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 // sqrt(1 - 2*3*phi(3) / (1 - 2*Phi(-3))) = 0.98658 (clipped-sigma correction).
 #define CLIP_K 3.0f
 #define CLIP_SIGMA_CORR 0.98658f
+// Clipping rounds after the percentile start (one suffices from a robust start).
+#define CLIP_ROUNDS 1
 #define SQRT2 1.4142135623730951
 #define INV_SQRT_2PI 0.3989422804014327
 // Gauss fit: bounds, iteration limits and the convergence step [px].
@@ -222,7 +224,7 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     if (sig < floor_sigma) {
         sig = floor_sigma;
     }
-    for (int round = 0; round < 2; ++round) {
+    for (int round = 0; round < CLIP_ROUNDS; ++round) {
         const float lo_f = c - CLIP_K * sig;
         const float hi_f = c + CLIP_K * sig;
         const uint32_t lo = lo_f <= 0.0f ? 0u : (uint32_t)lo_f + 1u;
