@@ -25,7 +25,7 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 // Gauss fit: bounds, iteration limits and the convergence step [px].
 #define FIT_MAX_ITER 30
 #define FIT_MAX_TRIES 8
-#define FIT_STEP_TOL_PX 1e-4
+#define FIT_STEP_TOL_PX 1e-3
 #define FIT_SIGMA_MIN_PX 0.2
 #define FIT_SIGMA_MAX_PX 8.0
 #define WIN_MAX_ITER 30
