@@ -204,7 +204,6 @@ typedef struct starcal_centroid_ctx {
     float tile_bg[STARCAL_CENTROID_MAX_TILES];
     float tile_noise[STARCAL_CENTROID_MAX_TILES];
     uint16_t samples[STARCAL_CENTROID_MAX_TILE_SAMPLES];
-    uint16_t samples_dev[STARCAL_CENTROID_MAX_TILE_SAMPLES];
     int32_t row_thr[STARCAL_CENTROID_MAX_TILES];
     int32_t row_bg[STARCAL_CENTROID_MAX_TILES];
     float row_noise[STARCAL_CENTROID_MAX_TILES];
@@ -224,6 +223,8 @@ typedef struct starcal_centroid_ctx {
     double ax_e[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_dc[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_ds[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
+    double ax_t[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
+    float wgt[(2 * STARCAL_CENTROID_MAX_FIT_HALF + 1) * (2 * STARCAL_CENTROID_MAX_FIT_HALF + 1)];
     uint8_t have_result;
 } starcal_centroid_ctx_t;
 
