@@ -351,15 +351,18 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
             Eigen::Matrix3d::Identity() + Eigen::Matrix3d(g.scale_factor.asDiagonal()) +
             g.misalignment;
         const double dt = 1.0 / g.rate_hz;
-        const double t_first = res.frames.front().t_s - g.margin_s;
-        const double t_last = res.frames.back().t_s + g.margin_s;
-        const size_t n = static_cast<size_t>(std::ceil((t_last - t_first) * g.rate_hz - 1e-9)) + 1;
+        // Stamps are integer multiples of dt (k / rate_hz), so they line up with frame
+        // times that are multiples too (e.g. 100.0 s at 100 Hz).
+        const double k_first =
+            std::floor((res.frames.front().t_s - g.margin_s) * g.rate_hz + 1e-6);
+        const double k_last = std::ceil((res.frames.back().t_s + g.margin_s) * g.rate_hz - 1e-6);
+        const size_t n = static_cast<size_t>(k_last - k_first) + 1;
         const double t0 = ss.frame0_t_s;
         res.gyro_increments = g.increments;
         res.gyro.reserve(n);
         for (size_t j = 0; j < n; ++j) {
             SimGyro s;
-            s.t_s = t_first + static_cast<double>(j) * dt;
+            s.t_s = (k_first + static_cast<double>(j)) / g.rate_hz;
             const double tc = s.t_s + g.time_offset_s - t0;  // trajectory time sampled
             if (!g.increments) {
                 // Instantaneous rate at the stamp; white noise sigma = ARW / sqrt(dt).

@@ -30,14 +30,6 @@ Eigen::Quaterniond q_exp_neg(const Eigen::Vector3d &theta)
                               -k * theta.z());
 }
 
-// dq/dt = -1/2 (0, w) (x) q, in (w, x, y, z) coefficient order.
-static Eigen::Vector4d qdot(const Eigen::Vector3d &w, const Eigen::Vector4d &q)
-{
-    const Eigen::Vector3d qv(q[1], q[2], q[3]);
-    const Eigen::Vector3d c = q[0] * w + w.cross(qv);
-    return -0.5 * Eigen::Vector4d(-w.dot(qv), c.x(), c.y(), c.z());
-}
-
 Trajectory::Trajectory(const std::vector<Segment> &segments, double blend_s,
                        const Eigen::Quaterniond &q_gi0)
 {
@@ -170,19 +162,22 @@ Eigen::Vector3d Trajectory::piece_rate(const Piece &p, double tau) const
 Eigen::Quaterniond Trajectory::integrate(const Piece &p, double ta,
                                          const Eigen::Quaterniond &qa, double tb) const
 {
-    // One classical RK4 step of dq/dt = -1/2 (0, w(t)) (x) q over [ta, tb].
+    // One 4th-order Magnus step for dC/dt = A(t) C, A = -[w x] (Iserles & Norsett 1999;
+    // Blanes, Casas, Oteo & Ros 2009, eq. 4.2): C(tb) = exp(Omega) C(ta) with
+    //   Omega = int A + 1/2 int int_{t2<t1} [A(t1), A(t2)]
+    //         ~ -[theta x],  theta = int_ta^tb w dt - (sqrt(3)/12) h^2 (w_late x w_early),
+    // w_early/late at the 2-point Gauss-Legendre nodes. int w uses 3-point Gauss-Legendre,
+    // exact for the quintic smootherstep blend and for linear profiles. exp is exact
+    // (q_exp_neg), so the quaternion stays unit and few steps accumulate little rounding.
     const double h = tb - ta;
-    const Eigen::Vector4d y(qa.w(), qa.x(), qa.y(), qa.z());
-    const Eigen::Vector3d w0 = piece_rate(p, ta);
-    const Eigen::Vector3d wm = piece_rate(p, ta + 0.5 * h);
-    const Eigen::Vector3d w1 = piece_rate(p, tb);
-    const Eigen::Vector4d k1 = qdot(w0, y);
-    const Eigen::Vector4d k2 = qdot(wm, y + 0.5 * h * k1);
-    const Eigen::Vector4d k3 = qdot(wm, y + 0.5 * h * k2);
-    const Eigen::Vector4d k4 = qdot(w1, y + h * k3);
-    Eigen::Vector4d r = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    r.normalize();
-    return Eigen::Quaterniond(r[0], r[1], r[2], r[3]);
+    const double g3 = 0.5 * std::sqrt(0.6), g2 = 0.5 / std::sqrt(3.0);
+    const Eigen::Vector3d int_w =
+        (h / 18.0) * (5.0 * piece_rate(p, ta + (0.5 - g3) * h) + 8.0 * piece_rate(p, ta + 0.5 * h) +
+                      5.0 * piece_rate(p, ta + (0.5 + g3) * h));
+    const Eigen::Vector3d w_early = piece_rate(p, ta + (0.5 - g2) * h);
+    const Eigen::Vector3d w_late = piece_rate(p, ta + (0.5 + g2) * h);
+    const Eigen::Vector3d theta = int_w - (std::sqrt(3.0) / 12.0) * h * h * w_late.cross(w_early);
+    return q_exp_neg(theta) * qa;
 }
 
 Eigen::Quaterniond Trajectory::piece_q(const Piece &p, double tau) const

@@ -3,9 +3,9 @@
 //
 // Trajectory time tau = t_s - frame0_t_s. Constant-rate pieces use the closed form
 // C_GI(tau) = exp(-[w (tau - tau_a) x]) C_GI(tau_a); blends and linear profile pieces are
-// integrated by classical RK4 on the quaternion ODE dq_GI/dt = -1/2 (0, w) (x) q_GI with
-// 1 ms steps (independent of the library's integrator); the first and last pieces extend
-// to -inf / +inf with their end rates.
+// integrated by a 4th-order Magnus method (exact exponential, Gauss-Legendre quadrature)
+// with steps of at most kStepS (independent of the library's integrator); the first and
+// last pieces extend to -inf / +inf with their end rates.
 #pragma once
 
 #include <vector>
@@ -29,7 +29,7 @@ public:
     Eigen::Quaterniond q_gi(double tau_s) const;      // true q_GI (unit, w >= 0 not forced)
     double end_s() const { return end_s_; }           // sum of segment durations
 
-    static constexpr double kStepS = 1e-3;            // RK4 step in non-constant pieces
+    static constexpr double kStepS = 2e-3;            // Magnus step in non-constant pieces
 
 private:
     enum class Kind { Constant, Blend, Linear };

@@ -8,6 +8,7 @@
 
 #include "sim/scenario.h"
 #include "sim/simulator.h"
+#include "sim/trajectory.h"
 #include "sim_test_util.h"
 
 using simtest::check;
@@ -19,6 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kArcsec = kPi / 648000.0;
 constexpr double TOL_ATT_ARCSEC = 0.01;
 constexpr double kSigmaBound = 4.0;  // statistical checks: within 4 standard errors
+constexpr double TOL_TRUTH_ARCSEC = 1e-6;  // truth attitude accuracy the simulator promises
 
 using Samples = std::vector<std::pair<double, Eigen::Vector3d>>;
 
@@ -97,6 +99,92 @@ starcal_sim::Scenario noise_free_paper()
     sc.gyro.arw_rad_rts = 0.0;
     sc.gyro.bias_fixed_rad_s = Eigen::Vector3d::Zero();
     return sc;
+}
+
+// The truth attitude itself: Trajectory (closed form + 1 ms RK4 in blends and profiles)
+// against this test's own long-double RK4 (0.1 ms steps) on its own rate formula, through a
+// smootherstep blend and a piecewise-linear profile, to TOL_TRUTH_ARCSEC.
+void test_truth_accuracy()
+{
+    const double d = kPi / 180.0;
+    std::vector<starcal_sim::Segment> segs(3);
+    segs[0].duration_s = 30;
+    segs[0].rate_g_rad_s = Eigen::Vector3d(d, 0, 0);
+    segs[1].duration_s = 30;
+    segs[1].rate_g_rad_s = Eigen::Vector3d(0, d, 0);
+    segs[2].duration_s = 12;
+    segs[2].profile = {{0.0, Eigen::Vector3d(0, 0, d)},
+                       {5.0, Eigen::Vector3d(0.5 * d, 0.2 * d, d)},
+                       {10.0, Eigen::Vector3d(0, 0, 0.3 * d)}};
+    const Eigen::Quaterniond q0 = Eigen::Quaterniond(0.3, -0.5, 0.7, 0.2).normalized();
+    const starcal_sim::Trajectory tr(segs, 2.0, q0);
+    // The test's rate formula; `left` takes the left limit at the jumps (t = 60, the
+    // constant-to-profile joint) so RK4's end-of-step evaluation stays in its interval.
+    auto wl = [d](double t, bool left) -> Eigen::Vector3d {
+        auto before = [left, t](double b) { return left ? t <= b : t < b; };
+        if (before(29.0)) return Eigen::Vector3d(d, 0, 0);
+        if (before(31.0)) {
+            const double x = (t - 29.0) / 2.0, s = x * x * x * (10 - 15 * x + 6 * x * x);
+            return Eigen::Vector3d((1 - s) * d, s * d, 0);
+        }
+        if (before(60.0)) return Eigen::Vector3d(0, d, 0);
+        if (before(65.0)) {
+            const double x = (t - 60.0) / 5.0;
+            return (1 - x) * Eigen::Vector3d(0, 0, d) + x * Eigen::Vector3d(0.5 * d, 0.2 * d, d);
+        }
+        if (before(70.0)) {
+            const double x = (t - 65.0) / 5.0;
+            return (1 - x) * Eigen::Vector3d(0.5 * d, 0.2 * d, d) + x * Eigen::Vector3d(0, 0, 0.3 * d);
+        }
+        return Eigen::Vector3d(0, 0, 0.3 * d);
+    };
+    auto w = [&wl](double t) { return wl(t, false); };
+    const double checks[] = {10.0, 29.0, 29.7, 30.0, 31.0, 45.0, 60.0, 62.5, 65.0, 69.9, 72.0, 75.0};
+    // Reference: classical RK4 in long double (64-bit mantissa, so 750k steps accumulate
+    // no visible rounding) with 0.1 ms steps over the whole run.
+    using V4 = Eigen::Matrix<long double, 4, 1>;
+    auto qdot_l = [](const Eigen::Vector3d &wd, const V4 &qq) {
+        const long double wx = wd.x(), wy = wd.y(), wz = wd.z();
+        return V4(-0.5L * (-wx * qq[1] - wy * qq[2] - wz * qq[3]),
+                  -0.5L * (qq[0] * wx + wy * qq[3] - wz * qq[2]),
+                  -0.5L * (qq[0] * wy + wz * qq[1] - wx * qq[3]),
+                  -0.5L * (qq[0] * wz + wx * qq[2] - wy * qq[1]));
+    };
+    constexpr double h = 1e-4;
+    const long double hl = 1e-4L;
+    V4 q(q0.w(), q0.x(), q0.y(), q0.z());
+    long step = 0;  // time = step / 10^4
+    double worst = 0.0, worst_rate = 0.0;
+    for (double tc : checks) {
+        const long end = std::lround(tc / h);
+        for (; step < end; ++step) {
+            // Times as step / 10^4: correctly rounded, so joints land exactly.
+            const double t = static_cast<double>(step) / 1e4,
+                         tm = static_cast<double>(2 * step + 1) / 2e4,
+                         te = static_cast<double>(step + 1) / 1e4;
+            const V4 k1 = qdot_l(w(t), q), k2 = qdot_l(w(tm), q + 0.5L * hl * k1),
+                     k3 = qdot_l(w(tm), q + 0.5L * hl * k2), k4 = qdot_l(wl(te, true), q + hl * k3);
+            q += hl / 6.0L * (k1 + 2.0L * k2 + 2.0L * k3 + k4);
+        }
+        const V4 qn = q / q.norm();
+        const Eigen::Quaterniond qt = tr.q_gi(tc);
+        const Eigen::Matrix3d e =
+            simtest::rot({{double(qn[0]), double(qn[1]), double(qn[2]), double(qn[3])}}) *
+            simtest::rot({{qt.w(), qt.x(), qt.y(), qt.z()}}).transpose();
+        worst = std::max(worst, simtest::rot_angle(e) / kArcsec);
+        worst_rate = std::max(worst_rate, (tr.rate_g(tc) - w(tc)).norm());
+    }
+    // Before tau = 0 the first rate continues: closed form backwards.
+    const Eigen::Quaterniond qm = tr.q_gi(-1.0);
+    const Eigen::Matrix3d back = simtest::rodrigues(-Eigen::Vector3d(d, 0, 0) * -1.0) *
+                                 simtest::rot({{q0.w(), q0.x(), q0.y(), q0.z()}});
+    const double err_back =
+        simtest::rot_angle(back * simtest::rot({{qm.w(), qm.x(), qm.y(), qm.z()}}).transpose());
+    check(worst < TOL_TRUTH_ARCSEC, fmt("truth attitude vs long-double RK4: %.3g arcsec", worst));
+    check(worst_rate < 1e-15, fmt("true rate formula differs by %.3g rad/s", worst_rate));
+    check(err_back < 1e-14, fmt("truth before tau = 0 off by %.3g rad", err_back));
+    std::printf("truth attitude vs independent reference through blend + profile: %.3g arcsec\n",
+                worst);
 }
 
 void test_rates_reproduce_truth()
@@ -299,6 +387,7 @@ void test_noise_statistics()
 
 int main()
 {
+    test_truth_accuracy();
     test_rates_reproduce_truth();
     test_increments_reproduce_truth();
     test_time_offset();
