@@ -1,5 +1,6 @@
 // CSV files of CONVENTIONS §5: frames, gyro, gyro_inc, velocity, centroids, table,
 // truth_attitude, and the tools' attitudes, matches, gyro_attitude.
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,7 +19,6 @@ using detail::CsvRow;
 
 namespace {
 
-constexpr double kUnitQuatTol = 1e-9;  // | |q| - 1 | accepted in files (CONVENTIONS §1)
 constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
 constexpr int64_t kMaxHip = std::numeric_limits<uint32_t>::max();
 
@@ -29,8 +29,9 @@ public:
     {
         const double t = f.number(r, c);
         if (have_ && !(t > prev_)) {
-            throw f.error(r, c, "non-monotonic time: " + f.text(r, c) +
-                                    " is not after the previous row's " + prev_text_);
+            throw f.error(r, c, "non-monotonic time: " + std::string(f.text(r, c)) +
+                                    " is not after the previous row's " +
+                                    std::string(prev_text_));
         }
         have_ = true;
         prev_ = t;
@@ -41,7 +42,7 @@ public:
 private:
     bool have_ = false;
     double prev_ = 0.0;
-    std::string prev_text_;
+    std::string_view prev_text_;  // valid while the CsvFile lives
 };
 
 // Frame ids against frames.csv: present, and in frames.csv order (strictly, for files
@@ -88,13 +89,8 @@ std::array<double, 4> read_quat(const CsvFile &f, const CsvRow &r, const size_t 
 {
     std::array<double, 4> q{};
     for (int k = 0; k < 4; ++k) q[static_cast<size_t>(k)] = f.number(r, c[k]);
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
-        throw f.error(r, c[0], buf);
-    }
-    if (q[0] < 0.0) throw f.error(r, c[0], "qw < 0 (files store quaternions with qw >= 0)");
+    const std::string problem = detail::quat_problem(q);
+    if (!problem.empty()) throw f.error(r, c[0], problem);
     return q;
 }
 
@@ -202,12 +198,20 @@ std::string format_double(double x)
 
 std::string format_time(double t_s)
 {
-    char buf[400];
-    for (int d = 6; d <= 340; ++d) {
-        std::snprintf(buf, sizeof buf, "%.*f", d, t_s);
-        if (std::strtod(buf, nullptr) == t_s) return buf;
+    // Shortest fixed-notation text that reads back to t_s (std::to_chars guarantees the
+    // round trip), padded with zeros to at least 6 decimals. 512 bytes hold any double
+    // (1e308 has 309 digits, the smallest subnormal 324 decimals).
+    char buf[512];
+    const auto res = std::to_chars(buf, buf + sizeof buf, t_s, std::chars_format::fixed);
+    std::string s(buf, res.ptr);
+    size_t dot = s.find('.');
+    if (dot == std::string::npos) {
+        dot = s.size();
+        s += '.';
     }
-    return format_double(t_s);
+    const size_t decimals = s.size() - dot - 1;
+    if (decimals < 6) s.append(6 - decimals, '0');
+    return s;
 }
 
 // ------------------------------------------------------------------ readers
@@ -236,7 +240,7 @@ std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image)
         }
         fr.t_s = tc.next(f, r, c_t);
         if (c_img) {
-            fr.image = f.text(r, *c_img);
+            fr.image = std::string(f.text(r, *c_img));
             if (fr.image.empty()) throw f.error(r, *c_img, "empty image path");
             if (!file_exists(join_path(dir, fr.image))) {
                 throw f.error(r, *c_img, "image file not found: " + fr.image);
@@ -247,57 +251,43 @@ std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image)
     return out;
 }
 
-std::vector<GyroSample> read_gyro_csv(const std::string &path)
+// Files of rows `t_s,<x>,<y>,<z>` (gyro.csv, gyro_inc.csv, velocity.csv).
+template <class Row, std::array<double, 3> Row::*Vec>
+static std::vector<Row> read_time_vec3(const std::string &path, const char *const names[4])
 {
     const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("wx_rad_s"), f.require("wy_rad_s"),
-                         f.require("wz_rad_s")};
+    const size_t c[4] = {f.require(names[0]), f.require(names[1]), f.require(names[2]),
+                         f.require(names[3])};
     f.require_rows();
     TimeCheck tc;
-    std::vector<GyroSample> out;
+    std::vector<Row> out;
     out.reserve(f.rows().size());
     for (const CsvRow &r : f.rows()) {
-        GyroSample g;
+        Row g;
         g.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) g.w[k] = f.number(r, c[k + 1]);
+        for (size_t k = 0; k < 3; ++k) (g.*Vec)[k] = f.number(r, c[k + 1]);
         out.push_back(g);
     }
     return out;
+}
+
+static const char *const kGyroCols[4] = {"t_s", "wx_rad_s", "wy_rad_s", "wz_rad_s"};
+static const char *const kGyroIncCols[4] = {"t_s", "dx_rad", "dy_rad", "dz_rad"};
+static const char *const kVelocityCols[4] = {"t_s", "vx_km_s", "vy_km_s", "vz_km_s"};
+
+std::vector<GyroSample> read_gyro_csv(const std::string &path)
+{
+    return read_time_vec3<GyroSample, &GyroSample::w>(path, kGyroCols);
 }
 
 std::vector<GyroIncrement> read_gyro_inc_csv(const std::string &path)
 {
-    const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("dx_rad"), f.require("dy_rad"),
-                         f.require("dz_rad")};
-    f.require_rows();
-    TimeCheck tc;
-    std::vector<GyroIncrement> out;
-    out.reserve(f.rows().size());
-    for (const CsvRow &r : f.rows()) {
-        GyroIncrement g;
-        g.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) g.d[k] = f.number(r, c[k + 1]);
-        out.push_back(g);
-    }
-    return out;
+    return read_time_vec3<GyroIncrement, &GyroIncrement::d>(path, kGyroIncCols);
 }
 
 std::vector<Velocity> read_velocity_csv(const std::string &path)
 {
-    const CsvFile f(path);
-    const size_t c[4] = {f.require("t_s"), f.require("vx_km_s"), f.require("vy_km_s"),
-                         f.require("vz_km_s")};
-    f.require_rows();
-    TimeCheck tc;
-    std::vector<Velocity> out;
-    for (const CsvRow &r : f.rows()) {
-        Velocity v;
-        v.t_s = tc.next(f, r, c[0]);
-        for (size_t k = 0; k < 3; ++k) v.v_km_s[k] = f.number(r, c[k + 1]);
-        out.push_back(v);
-    }
-    return out;
+    return read_time_vec3<Velocity, &Velocity::v_km_s>(path, kVelocityCols);
 }
 
 std::vector<Centroid> read_centroids_csv(const std::string &path,
@@ -344,8 +334,9 @@ std::vector<TableRow> read_table_csv(const std::string &path, const std::vector<
     return out;
 }
 
-std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
-                                                   const std::vector<Frame> &frames)
+// Files of rows `frame,qw,qx,qy,qz`, one per frame (truth_attitude.csv, gyro_attitude.csv).
+template <class Row, std::array<double, 4> Row::*Q>
+static std::vector<Row> read_frame_quat(const std::string &path, const std::vector<Frame> &frames)
 {
     const CsvFile f(path);
     const size_t c_f = f.require("frame");
@@ -353,15 +344,21 @@ std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
     quat_columns(f, c_q);
     f.require_rows();
     FrameCheck fc(frames, true);
-    std::vector<TruthAttitude> out;
+    std::vector<Row> out;
     out.reserve(f.rows().size());
     for (const CsvRow &r : f.rows()) {
-        TruthAttitude t;
+        Row t;
         t.frame = fc.next(f, r, c_f);
-        t.q_si = read_quat(f, r, c_q);
+        t.*Q = read_quat(f, r, c_q);
         out.push_back(t);
     }
     return out;
+}
+
+std::vector<TruthAttitude> read_truth_attitude_csv(const std::string &path,
+                                                   const std::vector<Frame> &frames)
+{
+    return read_frame_quat<TruthAttitude, &TruthAttitude::q_si>(path, frames);
 }
 
 static bool valid_status(const std::string &s)
@@ -388,7 +385,7 @@ std::vector<Attitude> read_attitudes_csv(const std::string &path,
     for (const CsvRow &r : f.rows()) {
         Attitude a;
         a.frame = fc.next(f, r, c_f);
-        a.status = f.text(r, c_s);
+        a.status = std::string(f.text(r, c_s));
         if (!valid_status(a.status)) {
             throw f.error(r, c_s, "status \"" + a.status + "\" is not a word of [a-z0-9_]");
         }
@@ -433,20 +430,7 @@ std::vector<Match> read_matches_csv(const std::string &path, const std::vector<F
 std::vector<GyroAttitude> read_gyro_attitude_csv(const std::string &path,
                                                  const std::vector<Frame> &frames)
 {
-    const CsvFile f(path);
-    const size_t c_f = f.require("frame");
-    size_t c_q[4];
-    quat_columns(f, c_q);
-    f.require_rows();
-    FrameCheck fc(frames, true);
-    std::vector<GyroAttitude> out;
-    for (const CsvRow &r : f.rows()) {
-        GyroAttitude g;
-        g.frame = fc.next(f, r, c_f);
-        g.q = read_quat(f, r, c_q);
-        out.push_back(g);
-    }
-    return out;
+    return read_frame_quat<GyroAttitude, &GyroAttitude::q>(path, frames);
 }
 
 // ------------------------------------------------------------------ writers
@@ -465,34 +449,33 @@ void write_frames_csv(const std::string &path, const std::vector<Frame> &frames,
     o.write();
 }
 
-void write_gyro_csv(const std::string &path, const std::vector<GyroSample> &rows)
+template <class Row, std::array<double, 3> Row::*Vec>
+static void write_time_vec3(const std::string &path, const char *const names[4],
+                            const std::vector<Row> &rows)
 {
-    Out o(path, "t_s,wx_rad_s,wy_rad_s,wz_rad_s");
-    for (const GyroSample &g : rows) {
-        o.time(g.t_s).num(g.w[0]).num(g.w[1]).num(g.w[2]);
+    const std::string header = std::string(names[0]) + "," + names[1] + "," + names[2] + "," +
+                               names[3];
+    Out o(path, header.c_str());
+    for (const Row &g : rows) {
+        o.time(g.t_s).num((g.*Vec)[0]).num((g.*Vec)[1]).num((g.*Vec)[2]);
         o.end_row();
     }
     o.write();
+}
+
+void write_gyro_csv(const std::string &path, const std::vector<GyroSample> &rows)
+{
+    write_time_vec3<GyroSample, &GyroSample::w>(path, kGyroCols, rows);
 }
 
 void write_gyro_inc_csv(const std::string &path, const std::vector<GyroIncrement> &rows)
 {
-    Out o(path, "t_s,dx_rad,dy_rad,dz_rad");
-    for (const GyroIncrement &g : rows) {
-        o.time(g.t_s).num(g.d[0]).num(g.d[1]).num(g.d[2]);
-        o.end_row();
-    }
-    o.write();
+    write_time_vec3<GyroIncrement, &GyroIncrement::d>(path, kGyroIncCols, rows);
 }
 
 void write_velocity_csv(const std::string &path, const std::vector<Velocity> &rows)
 {
-    Out o(path, "t_s,vx_km_s,vy_km_s,vz_km_s");
-    for (const Velocity &v : rows) {
-        o.time(v.t_s).num(v.v_km_s[0]).num(v.v_km_s[1]).num(v.v_km_s[2]);
-        o.end_row();
-    }
-    o.write();
+    write_time_vec3<Velocity, &Velocity::v_km_s>(path, kVelocityCols, rows);
 }
 
 void write_centroids_csv(const std::string &path, const std::vector<Centroid> &rows)
@@ -522,14 +505,20 @@ void write_table_csv(const std::string &path, const std::vector<TableRow> &rows)
     o.write();
 }
 
-void write_truth_attitude_csv(const std::string &path, const std::vector<TruthAttitude> &rows)
+template <class Row, std::array<double, 4> Row::*Q>
+static void write_frame_quat(const std::string &path, const std::vector<Row> &rows)
 {
     Out o(path, "frame,qw,qx,qy,qz");
-    for (const TruthAttitude &t : rows) {
-        o.id(t.frame).quat(t.q_si);
+    for (const Row &t : rows) {
+        o.id(t.frame).quat(t.*Q);
         o.end_row();
     }
     o.write();
+}
+
+void write_truth_attitude_csv(const std::string &path, const std::vector<TruthAttitude> &rows)
+{
+    write_frame_quat<TruthAttitude, &TruthAttitude::q_si>(path, rows);
 }
 
 void write_attitudes_csv(const std::string &path, const std::vector<Attitude> &rows)
@@ -564,12 +553,7 @@ void write_matches_csv(const std::string &path, const std::vector<Match> &rows)
 
 void write_gyro_attitude_csv(const std::string &path, const std::vector<GyroAttitude> &rows)
 {
-    Out o(path, "frame,qw,qx,qy,qz");
-    for (const GyroAttitude &g : rows) {
-        o.id(g.frame).quat(g.q);
-        o.end_row();
-    }
-    o.write();
+    write_frame_quat<GyroAttitude, &GyroAttitude::q>(path, rows);
 }
 
 }  // namespace starcal_io

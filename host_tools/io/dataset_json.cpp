@@ -3,6 +3,7 @@
 // line and column of the offending member.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -17,8 +18,6 @@ namespace starcal_io {
 using Json = nlohmann::ordered_json;
 
 namespace {
-
-constexpr double kUnitQuatTol = 1e-9;  // | |q| - 1 | accepted in files (CONVENTIONS §1)
 
 // Forward iterator over the text that remembers the offset of the last byte read.
 struct CountingIt {
@@ -106,11 +105,21 @@ public:
         try {
             root_ = Json::parse(first, end, cb, true, false);
         } catch (const Json::parse_error &e) {
+            // what() is "[json.exception.parse_error.101] parse error at line L, column C:
+            // <problem>"; keep <problem>, our own line:column replace theirs.
             const size_t at = e.byte > 0 ? e.byte - 1 : 0;
-            std::string what = e.what();
-            const size_t colon = what.rfind(": ");
-            throw_at(at, "invalid JSON: " + (colon == std::string::npos ? what
-                                                                         : what.substr(colon + 2)));
+            const std::string what = e.what();
+            const size_t c = what.find("column ");
+            const size_t colon = what.find(": ", c == std::string::npos ? 0 : c);
+            throw_at(at, "invalid JSON: " +
+                             (colon == std::string::npos ? what : what.substr(colon + 2)));
+        } catch (const Json::out_of_range &) {
+            // Number overflow; `last` is the byte after the number: point at its start.
+            size_t b = last;
+            while (b > 0 && std::strchr("0123456789+-.eE", text_[b - 1]) != nullptr) --b;
+            throw_at(b, "non-finite value (number out of range)");
+        } catch (const Json::exception &e) {
+            throw_at(last, std::string("invalid JSON: ") + e.what());
         }
     }
 
@@ -253,13 +262,8 @@ public:
     std::array<double, 4> quat(const char *key, const Json &v) const
     {
         const auto q = array<4>(key, v);
-        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
-            char buf[96];
-            std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
-            error(key, buf);
-        }
-        if (q[0] < 0.0) error(key, "qw < 0 (files store quaternions with qw >= 0)");
+        const std::string problem = detail::quat_problem(q);
+        if (!problem.empty()) error(key, problem);
         return q;
     }
     std::optional<std::array<double, 4>> opt_quat(const char *key) const
@@ -504,6 +508,7 @@ Truth read_truth_json(const std::string &path)
 void write_sensor_json(const std::string &path, const SensorJson &s)
 {
     if (s.width < 1 || s.height < 1) throw std::invalid_argument(path + ": width/height < 1");
+    if (s.site && !s.utc_t0) throw std::invalid_argument(path + ": site without utc_t0");
     Json j = Json::object();
     j["width"] = s.width;
     j["height"] = s.height;

@@ -52,6 +52,7 @@ typedef int32_t starcal_status_t;
 #define STARCAL_ERR_CATALOG_SIZE (-302)      /**< Blob length inconsistent with its header. */
 #define STARCAL_ERR_CATALOG_CRC (-303)       /**< Blob CRC-32 mismatch. */
 #define STARCAL_ERR_CATALOG_NOT_FOUND (-304) /**< No star with that identifier. */
+#define STARCAL_ERR_CATALOG_CORRUPT (-305)   /**< Blob CRC correct but its content inconsistent. */
 
 /* ---- centroid, -400 .. -499 -------------------------------------------------------- */
 #define STARCAL_ERR_CENTROID_FRAME (-400)    /**< Frame view invalid (size, stride, depth). */
@@ -72,6 +73,7 @@ typedef int32_t starcal_status_t;
 /* ---- window, -800 .. -899 ---------------------------------------------------------- */
 #define STARCAL_ERR_WINDOW_CLOSED (-800)     /**< Window already closed; no more data taken. */
 #define STARCAL_ERR_WINDOW_FULL (-801)       /**< Capacity reached; window closed. */
+#define STARCAL_ERR_WINDOW_TIME (-802)       /**< Frame time not after the previous frame's. */
 
 /* ---- lm, -900 .. -999 -------------------------------------------------------------- */
 #define STARCAL_ERR_LM_NO_PARAMS (-900)      /**< No free parameter to estimate. */
@@ -80,6 +82,10 @@ typedef int32_t starcal_status_t;
 #define STARCAL_ERR_CALIB_NOT_READY (-1000)  /**< No finished result to read or accept. */
 #define STARCAL_ERR_CALIB_REJECTED (-1001)   /**< accept refused: a gate failed; model unchanged. */
 #define STARCAL_ERR_CALIB_BLOB (-1002)       /**< Stored calibration blob corrupt or wrong size. */
+
+/* ---- sensor (on-board pipeline), -1100 .. -1199 ----------------------------------- */
+#define STARCAL_ERR_SENSOR_TOO_FEW_FRAMES (-1100) /**< Window has < 2 frames: nothing to solve. */
+#define STARCAL_ERR_SENSOR_PENDING_FULL (-1101)   /**< Frames waiting for gyro data overflowed. */
 
 #ifdef __cplusplus
 extern "C" {
