@@ -3,18 +3,9 @@
 # with the independent simulator's samples.
 if(TARGET starcal_host AND TARGET starcal_catgen)
   set(_sim_tests test_sim_geometry test_sim_gyro test_sim_render)
-  # Samples of the independent simulator (../shared/samples beside the main repo).
-  set(STARCAL_SAMPLES_DIR "" CACHE PATH "directory holding paper_sample/ and lis_sample/")
-  if(NOT STARCAL_SAMPLES_DIR)
-    foreach(_c ${PROJECT_SOURCE_DIR}/../shared/samples ${PROJECT_SOURCE_DIR}/../../shared/samples)
-      if(EXISTS ${_c}/paper_sample/centroids.csv)
-        get_filename_component(_c ${_c} ABSOLUTE)
-        set(STARCAL_SAMPLES_DIR ${_c} CACHE PATH "directory holding paper_sample/ and lis_sample/" FORCE)
-        break()
-      endif()
-    endforeach()
-  endif()
-  if(STARCAL_SAMPLES_DIR)
+  # Samples of the independent simulator, kept in the repository (tests/data/samples).
+  set(_sim_samples ${PROJECT_SOURCE_DIR}/tests/data/samples)
+  if(EXISTS ${_sim_samples}/paper_sample/centroids.csv)
     list(APPEND _sim_tests test_sim_samples)
   endif()
   foreach(_t ${_sim_tests})
@@ -23,7 +14,7 @@ if(TARGET starcal_host AND TARGET starcal_catgen)
     target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_LIST_DIR})
     target_compile_definitions(${_t} PRIVATE
       STARCAL_SIM_TEST_DATA="${CMAKE_CURRENT_LIST_DIR}/data"
-      STARCAL_SAMPLES_DIR="${STARCAL_SAMPLES_DIR}")
+      STARCAL_SAMPLES_DIR="${_sim_samples}")
   endforeach()
 endif()
 
