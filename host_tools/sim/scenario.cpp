@@ -163,11 +163,6 @@ Eigen::Quaterniond boresight_attitude(double ra, double dec, double roll)
     return Eigen::Quaterniond(c_si).normalized();
 }
 
-double frames_duration_s(const Scenario &sc)
-{
-    return static_cast<double>(sc.sensor.frames - 1) / sc.sensor.frame_rate_hz;
-}
-
 Scenario parse_scenario(const std::string &text, const std::string &source)
 {
     json j;

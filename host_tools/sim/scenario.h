@@ -124,7 +124,4 @@ Eigen::Quaterniond boresight_attitude(double ra_rad, double dec_rad, double roll
 // C = Rz(p3) Ry(p2) Rx(p1) (CONVENTIONS §2 Euler angles) as a quaternion.
 Eigen::Quaterniond euler_zyx_quat(double p1_rad, double p2_rad, double p3_rad);
 
-// Total simulated trajectory time covered by the frames [s].
-double frames_duration_s(const Scenario &sc);
-
 }  // namespace starcal_sim

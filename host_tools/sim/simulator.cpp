@@ -48,7 +48,7 @@ starcal_camera_t make_camera(const SensorSpec &s, const CameraParams &c)
 // Attitude C_SI as a function of camera time t_s.
 using AttitudeFn = std::function<Eigen::Quaterniond(double)>;
 
-// Projects u_S-direction source u_i at the frame's time, solving the rolling-shutter row
+// Projects the ICRS direction u_i at the frame's time, solving the rolling-shutter row
 // time by fixed-point iteration (converges at |d v/d t| row_time << 1).
 bool project_at(const starcal_camera_t &cam, const AttitudeFn &att, double t_frame,
                 double row_time_s, const Eigen::Vector3d &u_i, Eigen::Vector2d &uv)
