@@ -180,7 +180,7 @@ Scenario parse_scenario(const std::string &text, const std::string &source)
         if (!s.is_number_unsigned()) root.fail("seed", "must be a non-negative integer");
         sc.seed = s.get<uint64_t>();
     }
-    double merge_rad = -1.0, merge_px = 3.0;
+    double merge_rad = -1.0, merge_px = 2.0;
     if (root.has("catalog")) {
         const Obj c = root.sub("catalog");
         sc.hip2_path = c.str("hip2_path", "");
@@ -374,8 +374,10 @@ Scenario preset_scenario(const std::string &name)
     sc.name = name;
     sc.seed = 1;
     sc.flux0_e_s = 1.333e7;  // e-/s at Hp 0, the median of the sample datasets
-    // Close pairs within 3 px at the Table-1 plate scale (6.45 um / 25.6 mm) are one spot.
-    sc.merge_radius_rad = 3.0 * 0.00645 / 25.6;
+    // Close pairs within 2 px at the Table-1 plate scale (6.45 um / 25.6 mm) are one spot,
+    // the catalogue's default rule (catalog_gen --close-px 2), so identification and
+    // scoring agree.
+    sc.merge_radius_rad = 2.0 * 0.00645 / 25.6;
     if (name == "paper" || name == "paper-mems") {
         table1_sensor(sc.sensor);
         sc.sensor.q_sg_true = euler_zyx_quat(-3 * kDeg, -29 * kDeg, -170 * kDeg);
