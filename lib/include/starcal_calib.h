@@ -207,7 +207,7 @@ typedef struct starcal_calib_config {
     double dist_corner_max_px;              /**< default 1 */
     double f_ratio_limits[2];               /**< default {0.9, 1.1} of the initial f */
     double dist_limit_px;                   /**< default 100 */
-    double cond_max;                        /**< default 1e14 (see RESULTS.md for values met) */
+    double cond_max;                        /**< default 1e9 (paper scenario: 1.7e6 with the mounting free, < 1e3 fixed; benchmarks/calib/RESULTS.md) */
     double min_rotation_rad;                /**< default 10° */
     double prescreen_px;                    /**< drop star images further than this from the
                                                  per-frame attitude fit with the initial

@@ -50,7 +50,7 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
     cfg->f_ratio_limits[0] = 0.9;
     cfg->f_ratio_limits[1] = 1.1;
     cfg->dist_limit_px = 100.0;
-    cfg->cond_max = 1e14;
+    cfg->cond_max = 1e9;
     cfg->min_rotation_rad = 10.0 * DEG;
     cfg->prescreen_px = 20.0;
 }

@@ -76,6 +76,7 @@ typedef struct {
     double rate_rad_s;    /* 1 deg/s */
     uint32_t axes;        /* 3: x, y, z in turn; 1: x only */
     double frame_dt_s;    /* 0.2 */
+    double seg_t_s;       /* time per rotation axis: 30 s (paper) */
 } sim_paper_opts_t;
 
 static inline void sim_paper_defaults(sim_paper_opts_t *o)
@@ -86,6 +87,7 @@ static inline void sim_paper_defaults(sim_paper_opts_t *o)
     o->rate_rad_s = 1.0 * SIM_DEG;
     o->axes = 3;
     o->frame_dt_s = 0.2;
+    o->seg_t_s = 30.0;
 }
 
 static inline void sim_cameras(sim_t *s)
@@ -171,7 +173,7 @@ static inline void sim_paper(sim_t *s, const sim_paper_opts_t *o)
     starcal_m3_identity(c_true);
     double e_rw[3] = {0.0, 0.0, 0.0};
     double a_int[3][3] = {{0}};
-    const double seg_t = 30.0;
+    const double seg_t = o->seg_t_s;
     for (uint32_t k = 0; k < o->n_frames; ++k) {
         const double t = (double)k * o->frame_dt_s;
         if (k > 0) {

@@ -15,6 +15,23 @@
 #define TOL_JAC_REL 2e-5     // analytic vs central-difference Jacobian, relative to row scale
 #define STEP_BUDGET 3000u    // star images per step call
 
+// Firmware (QEMU) runs a shorter paper trajectory: 12 s (12 deg) per axis, 180 frames,
+// so the whole test stays within the default test time; hosts run the paper's 450.
+#ifdef SC_FIRMWARE_TEST
+#define PAPER_FRAMES 180u
+#define PAPER_SEG_S 12.0
+#else
+#define PAPER_FRAMES 450u
+#define PAPER_SEG_S 30.0
+#endif
+
+static void paper_opts(sim_paper_opts_t *o)
+{
+    sim_paper_defaults(o);
+    o->n_frames = PAPER_FRAMES;
+    o->seg_t_s = PAPER_SEG_S;
+}
+
 static sim_t g_sim;
 static starcal_calib_t g_cal;
 static starcal_calib_result_t g_res;
@@ -71,7 +88,7 @@ static double q_angle(const double a[4], const double b[4])
 static void paper_noise_free(void)
 {
     sim_paper_opts_t o;
-    sim_paper_defaults(&o);
+    paper_opts(&o);
     sim_paper(&g_sim, &o);
 }
 
@@ -85,7 +102,7 @@ static void test_acfcm_mounting_estimated_recovers_truth(void **state)
 {
     (void)state;
     paper_noise_free();
-    assert_true(g_sim.n_obs > 3000u);
+    assert_true(g_sim.n_obs > 10u * PAPER_FRAMES);
     init_engine(g_sim.q_sg_init);
     starcal_calib_config_t cfg;
     starcal_calib_config_default(&cfg);
@@ -101,7 +118,7 @@ static void test_acfcm_mounting_estimated_recovers_truth(void **state)
     assert_int_equal(g_res.frames_used, g_sim.n_frames);
     assert_int_equal(g_res.mounting_mode, STARCAL_CALIB_MOUNT_ESTIMATE);
     assert_true(g_res.residual_rms_px[0] < 1e-4 && g_res.residual_rms_px[1] < 1e-4);
-    assert_true(g_res.rotation_extent_rad[1] > 20.0 * SIM_DEG);
+    assert_true(g_res.rotation_extent_rad[1] > 0.8 * PAPER_SEG_S * SIM_DEG);
     assert_true(g_res.accepted);
 }
 
@@ -133,7 +150,7 @@ static void test_acfcm_bias_and_time_offset(void **state)
     // Truth has a gyro bias of 0.5 deg/h per axis (much larger than the paper's) and the
     // model estimates it with its prior; the intrinsics are still recovered.
     sim_paper_opts_t o;
-    sim_paper_defaults(&o);
+    paper_opts(&o);
     const double b = 0.5 * SIM_DEG / 3600.0;
     o.bias_rad_s[0] = b;
     o.bias_rad_s[1] = -b;
@@ -347,7 +364,7 @@ static void test_misidentified_robust(void **state)
 {
     (void)state;
     sim_paper_opts_t o;
-    sim_paper_defaults(&o);
+    paper_opts(&o);
     o.noise_px = 0.1;
     sim_paper(&g_sim, &o);
     init_engine(g_sim.q_sg_true);
@@ -411,7 +428,7 @@ static void test_gates(void **state)
 {
     (void)state;
     sim_paper_opts_t o;
-    sim_paper_defaults(&o);
+    paper_opts(&o);
     o.noise_px = 0.1;
     starcal_calib_config_t cfg;
 
@@ -419,7 +436,7 @@ static void test_gates(void **state)
     starcal_calib_config_default(&cfg);
     cfg.mounting_mode = STARCAL_CALIB_MOUNT_FIXED;
     cfg.lm.max_iterations = 1;
-    gate_run(&cfg, &o, 450u);
+    gate_run(&cfg, &o, PAPER_FRAMES);
     assert_int_equal(g_res.status, STARCAL_CALIB_MAX_ITERATIONS);
     expect_rejected(STARCAL_CALIB_F_NOT_CONVERGED);
     assert_true(strcmp(starcal_calib_flag_name(STARCAL_CALIB_F_NOT_CONVERGED), "not_converged") == 0);
@@ -429,7 +446,7 @@ static void test_gates(void **state)
     noisy.noise_px = 0.5;
     starcal_calib_config_default(&cfg);
     cfg.mounting_mode = STARCAL_CALIB_MOUNT_FIXED;
-    gate_run(&cfg, &noisy, 450u);
+    gate_run(&cfg, &noisy, PAPER_FRAMES);
     expect_rejected(STARCAL_CALIB_F_RESIDUAL_TOO_HIGH);
 
     // sigma_too_high: bounds tighter than the data support.
@@ -437,7 +454,7 @@ static void test_gates(void **state)
     cfg.mounting_mode = STARCAL_CALIB_MOUNT_FIXED;
     cfg.sigma_pp_max_px = 1e-4;
     cfg.dist_corner_max_px = 1e-4;
-    gate_run(&cfg, &o, 450u);
+    gate_run(&cfg, &o, PAPER_FRAMES);
     expect_rejected(STARCAL_CALIB_F_SIGMA_TOO_HIGH);
     assert_true((g_res.sigma_too_high_mask & 1u) != 0);
     assert_true((g_res.sigma_too_high_mask & (1u << STARCAL_CALIB_DETAIL_DISTORTION)) != 0);
@@ -448,7 +465,7 @@ static void test_gates(void **state)
     cfg.mounting_mode = STARCAL_CALIB_MOUNT_FIXED;
     cfg.f_ratio_limits[0] = 0.999;
     cfg.f_ratio_limits[1] = 1.001;
-    gate_run(&cfg, &o, 450u);
+    gate_run(&cfg, &o, PAPER_FRAMES);
     expect_rejected(STARCAL_CALIB_F_OUTSIDE_LIMITS);
     assert_true(g_res.outside_limits_mask == (1u << STARCAL_CALIB_SLOT_F));
     assert_true(strcmp(starcal_calib_slot_name(STARCAL_CALIB_ACFCM, STARCAL_CALIB_SLOT_F), "f_mm") == 0);
@@ -456,7 +473,7 @@ static void test_gates(void **state)
     // weakly_observable: a condition-number bound below any real problem's.
     starcal_calib_config_default(&cfg);
     cfg.cond_max = 2.0;
-    gate_run(&cfg, &o, 450u);
+    gate_run(&cfg, &o, PAPER_FRAMES);
     expect_rejected(STARCAL_CALIB_F_WEAKLY_OBSERVABLE);
     assert_true(g_res.weak_slot < STARCAL_CALIB_NSLOTS);
 
@@ -496,7 +513,7 @@ static void test_accept_store_blob(void **state)
 {
     (void)state;
     sim_paper_opts_t o;
-    sim_paper_defaults(&o);
+    paper_opts(&o);
     o.noise_px = 0.1;
     sim_paper(&g_sim, &o);
     init_engine(g_sim.q_sg_init);

@@ -7,3 +7,7 @@ if(Ceres_FOUND)
     ${PROJECT_SOURCE_DIR}/benchmarks/calib)
 endif()
 include(${PROJECT_SOURCE_DIR}/benchmarks/calib/calib_bench.cmake)
+if(TARGET starcal_catalog_default AND TARGET starcal_host AND EXISTS /work/shared/samples/paper_sample)
+  starcal_host_test(test_calib_samples SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_calib_samples.cpp
+    LIBS starcal_host starcal_catalog_default LABELS "calib;samples")
+endif()
