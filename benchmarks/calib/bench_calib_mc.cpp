@@ -236,10 +236,14 @@ int main(int argc, char **argv)
             if (m.method == STARCAL_CALIB_IAICM) {
                 std::snprintf(ex, sizeof ex, " %.3f |", bdba > 0 ? sd / bdba : 0.0);
             }
+            char pm[32] = "-";
+            char ps[32] = "-";
+            if (show_paper) {
+                std::snprintf(pm, sizeof pm, "%.6g", pp[pi][0][i]);
+                std::snprintf(ps, sizeof ps, "%.3g", pp[pi][1][i]);
+            }
             std::printf("| %s | %.6g | %.6g | %.3g | %.3g | %.3g | %.3g | %.3f |%s %s | %s |\n", k_names[i], k_truth[i], mean,
-                        sd, sg, sgp, bd, bd > 0 ? sd / bd : 0.0, ex,
-                        show_paper ? std::to_string(pp[pi][0][i]).c_str() : "-",
-                        show_paper ? std::to_string(pp[pi][1][i]).c_str() : "-");
+                        sd, sg, sgp, bd, bd > 0 ? sd / bd : 0.0, ex, pm, ps);
         }
         double f5 = 0;
         for (double v : m.fig5) {
