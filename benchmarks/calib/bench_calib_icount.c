@@ -31,15 +31,15 @@ static void run_calib(void *arg)
     }
 }
 
-static int measure(const char *name, uint32_t frames, uint32_t n_stars_used, int bias)
+static int measure(const char *name, uint32_t frames, uint32_t sky_stars, int bias)
 {
     sim_paper_opts_t o;
     sim_paper_defaults(&o);
     o.n_frames = frames;
     o.noise_px = 0.1;
     o.seed = 11;
+    o.n_stars = sky_stars;
     sim_paper(&g_sim, &o);
-    (void)n_stars_used;
     starcal_calib_model_t f;
     f.camera = g_sim.cam_init;
     memcpy(f.q_sg, g_sim.q_sg_init, sizeof f.q_sg);
@@ -56,10 +56,11 @@ static int measure(const char *name, uint32_t frames, uint32_t n_stars_used, int
         printf("%s: failed (%d)\n", name, (int)g_st);
         return 1;
     }
-    printf("%s: %u star images, %u frames, %u parameters, %u iterations: %llu instructions "
+    // newlib-nano's printf has no %llu: print the count as a double.
+    printf("%s: %u star images, %u frames, %u parameters, %u iterations: %.0f instructions "
            "(%.0f ms at 400 MHz, 1 instruction/cycle)\n",
            name, (unsigned)g_sim.n_obs, (unsigned)g_sim.n_frames, (unsigned)r.n_est,
-           (unsigned)r.iterations, (unsigned long long)n, (double)n / 400e6 * 1e3);
+           (unsigned)r.iterations, (double)n, (double)n / 400e6 * 1e3);
     return 0;
 }
 
@@ -70,7 +71,7 @@ int main(void)
         return 1;
     }
     int fail = 0;
-    fail |= measure("ACFCM paper scenario", 450u, 0u, 0);
+    fail |= measure("ACFCM paper scenario", 450u, 2400u, 0);
     fail |= measure("ACFCM 30k star images", 960u, 0u, 1);
     printf(fail ? "FAIL\n" : "PASS\n");
     return fail;

@@ -77,6 +77,7 @@ typedef struct {
     uint32_t axes;        /* 3: x, y, z in turn; 1: x only */
     double frame_dt_s;    /* 0.2 */
     double seg_t_s;       /* time per rotation axis: 30 s (paper) */
+    uint32_t n_stars;     /* sky density: stars on the sphere, <= SIM_MAX_STARS (0 = max) */
 } sim_paper_opts_t;
 
 static inline void sim_paper_defaults(sim_paper_opts_t *o)
@@ -107,9 +108,9 @@ static inline void sim_cameras(sim_t *s)
     starcal_q_from_m3((const double(*)[3])m, s->q_sg_init);
 }
 
-static inline void sim_stars(sim_t *s, sim_rng_t *rng)
+static inline void sim_stars(sim_t *s, sim_rng_t *rng, uint32_t n)
 {
-    s->n_stars = SIM_MAX_STARS;
+    s->n_stars = (n == 0 || n > SIM_MAX_STARS) ? SIM_MAX_STARS : n;
     for (uint32_t i = 0; i < s->n_stars; ++i) {
         const double z = 2.0 * sim_uniform(rng) - 1.0;
         const double ph = 2.0 * SIM_PI * sim_uniform(rng);
@@ -159,7 +160,7 @@ static inline void sim_paper(sim_t *s, const sim_paper_opts_t *o)
     sim_rng_t rng = {0x9E3779B97F4A7C15ull ^ (o->seed * 0x2545F4914F6CDD1Dull)};
     sim_rng_t star_rng = {12345u};
     sim_cameras(s);
-    sim_stars(s, &star_rng);
+    sim_stars(s, &star_rng, o->n_stars);
     s->n_obs = 0;
     s->n_frames = o->n_frames;
     double c_g0i[3][3];
