@@ -175,6 +175,40 @@ static void test_acfcm_bias_and_time_offset(void **state)
     SC_ASSERT_NEAR(g_res.time_offset_s, 0.0, 1e-6);
 }
 
+// Two window segments (as after a gyro gap): the second segment's gyro attitudes are
+// relative to an unrelated frame (an arbitrary rotation D), so only its own reference
+// attitude ties it to the sky; the joint solve still recovers the truth.
+static void test_acfcm_two_segments(void **state)
+{
+    (void)state;
+    paper_noise_free();
+    const uint32_t split = g_sim.n_frames / 2u;
+    const double d_rot[3] = {0.7, -0.2, 1.9};
+    double qd[4];
+    starcal_q_exp(d_rot, qd);
+    for (uint32_t k = split; k < g_sim.n_frames; ++k) {
+        double qn[4];
+        starcal_q_mul(g_sim.frames[k].q_gk_g0, qd, qn);
+        memcpy(g_sim.frames[k].q_gk_g0, qn, sizeof qn);
+        g_sim.frames[k].segment = 1;
+    }
+    init_engine(g_sim.q_sg_init);
+    starcal_calib_config_t cfg;
+    starcal_calib_config_default(&cfg);
+    starcal_calib_data_t d;
+    sim_data(&g_sim, &d);
+    d.n_segments = 2;
+    assert_int_equal(run(&g_cal, &cfg, &d, &g_res), STARCAL_OK);
+    assert_int_equal(g_res.status, STARCAL_CALIB_CONVERGED);
+    check_truth(&g_res, &g_sim.cam_true);
+    assert_true(q_angle(g_res.q_sg, g_sim.q_sg_true) < TOL_MOUNT_RAD);
+    assert_true(q_angle(g_res.q_si_ref[1], g_sim.q_si_true[split]) < TOL_MOUNT_RAD);
+    assert_int_equal(g_res.n_est, 7u + 3u + 6u);
+    // A segment index beyond n_segments is refused.
+    d.n_segments = 1;
+    assert_int_equal(starcal_calib_start(&g_cal, &cfg, &d), STARCAL_ERR_RANGE);
+}
+
 static void test_ba_recovers_truth(void **state)
 {
     (void)state;
@@ -614,6 +648,7 @@ int main(void)
         cmocka_unit_test(test_acfcm_mounting_estimated_recovers_truth),
         cmocka_unit_test(test_acfcm_mounting_fixed_recovers_truth),
         cmocka_unit_test(test_acfcm_bias_and_time_offset),
+        cmocka_unit_test(test_acfcm_two_segments),
         cmocka_unit_test(test_ba_recovers_truth),
         cmocka_unit_test(test_iaicm_recovers_truth),
         cmocka_unit_test(test_lab_recovers_truth),
