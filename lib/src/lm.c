@@ -588,8 +588,8 @@ static void scale_done(starcal_lm_t *lm)
 
 static void reject_done(starcal_lm_t *lm)
 {
-    if (lm->new_rejects == 0 && lm->pass >= 2) {
-        // Nothing new since the last robust solve: x is that solve's answer.
+    if (lm->new_rejects == 0) {
+        // Nothing new since the last solve: x is that solve's answer.
         finalize(lm);
         return;
     }
