@@ -1,5 +1,6 @@
 // CSV files of CONVENTIONS §5: frames, gyro, gyro_inc, velocity, centroids, table,
 // truth_attitude, and the tools' attitudes, matches, gyro_attitude.
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,7 +19,6 @@ using detail::CsvRow;
 
 namespace {
 
-constexpr double kUnitQuatTol = 1e-9;  // | |q| - 1 | accepted in files (CONVENTIONS §1)
 constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
 constexpr int64_t kMaxHip = std::numeric_limits<uint32_t>::max();
 
@@ -29,8 +29,9 @@ public:
     {
         const double t = f.number(r, c);
         if (have_ && !(t > prev_)) {
-            throw f.error(r, c, "non-monotonic time: " + f.text(r, c) +
-                                    " is not after the previous row's " + prev_text_);
+            throw f.error(r, c, "non-monotonic time: " + std::string(f.text(r, c)) +
+                                    " is not after the previous row's " +
+                                    std::string(prev_text_));
         }
         have_ = true;
         prev_ = t;
@@ -41,7 +42,7 @@ public:
 private:
     bool have_ = false;
     double prev_ = 0.0;
-    std::string prev_text_;
+    std::string_view prev_text_;  // valid while the CsvFile lives
 };
 
 // Frame ids against frames.csv: present, and in frames.csv order (strictly, for files
@@ -88,13 +89,8 @@ std::array<double, 4> read_quat(const CsvFile &f, const CsvRow &r, const size_t 
 {
     std::array<double, 4> q{};
     for (int k = 0; k < 4; ++k) q[static_cast<size_t>(k)] = f.number(r, c[k]);
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (!(std::fabs(n - 1.0) <= kUnitQuatTol)) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "not a unit quaternion (|q| = %.17g)", n);
-        throw f.error(r, c[0], buf);
-    }
-    if (q[0] < 0.0) throw f.error(r, c[0], "qw < 0 (files store quaternions with qw >= 0)");
+    const std::string problem = detail::quat_problem(q);
+    if (!problem.empty()) throw f.error(r, c[0], problem);
     return q;
 }
 
@@ -202,12 +198,20 @@ std::string format_double(double x)
 
 std::string format_time(double t_s)
 {
-    char buf[400];
-    for (int d = 6; d <= 340; ++d) {
-        std::snprintf(buf, sizeof buf, "%.*f", d, t_s);
-        if (std::strtod(buf, nullptr) == t_s) return buf;
+    // Shortest fixed-notation text that reads back to t_s (std::to_chars guarantees the
+    // round trip), padded with zeros to at least 6 decimals. 512 bytes hold any double
+    // (1e308 has 309 digits, the smallest subnormal 324 decimals).
+    char buf[512];
+    const auto res = std::to_chars(buf, buf + sizeof buf, t_s, std::chars_format::fixed);
+    std::string s(buf, res.ptr);
+    size_t dot = s.find('.');
+    if (dot == std::string::npos) {
+        dot = s.size();
+        s += '.';
     }
-    return format_double(t_s);
+    const size_t decimals = s.size() - dot - 1;
+    if (decimals < 6) s.append(6 - decimals, '0');
+    return s;
 }
 
 // ------------------------------------------------------------------ readers
@@ -236,7 +240,7 @@ std::vector<Frame> read_frames_csv(const std::string &path, bool *has_image)
         }
         fr.t_s = tc.next(f, r, c_t);
         if (c_img) {
-            fr.image = f.text(r, *c_img);
+            fr.image = std::string(f.text(r, *c_img));
             if (fr.image.empty()) throw f.error(r, *c_img, "empty image path");
             if (!file_exists(join_path(dir, fr.image))) {
                 throw f.error(r, *c_img, "image file not found: " + fr.image);
@@ -381,7 +385,7 @@ std::vector<Attitude> read_attitudes_csv(const std::string &path,
     for (const CsvRow &r : f.rows()) {
         Attitude a;
         a.frame = fc.next(f, r, c_f);
-        a.status = f.text(r, c_s);
+        a.status = std::string(f.text(r, c_s));
         if (!valid_status(a.status)) {
             throw f.error(r, c_s, "status \"" + a.status + "\" is not a word of [a-z0-9_]");
         }

@@ -2,7 +2,7 @@
 # formula, gyro integration and noise statistics, rendered frames, and the comparison
 # with the independent simulator's samples.
 if(TARGET starcal_host AND TARGET starcal_catgen)
-  set(_sim_tests test_sim_geometry test_sim_gyro)
+  set(_sim_tests test_sim_geometry test_sim_gyro test_sim_render)
   # Samples of the independent simulator (../shared/samples beside the main repo).
   set(STARCAL_SAMPLES_DIR "" CACHE PATH "directory holding paper_sample/ and lis_sample/")
   if(NOT STARCAL_SAMPLES_DIR)
@@ -25,4 +25,12 @@ if(TARGET starcal_host AND TARGET starcal_catgen)
       STARCAL_SIM_TEST_DATA="${CMAKE_CURRENT_LIST_DIR}/data"
       STARCAL_SAMPLES_DIR="${STARCAL_SAMPLES_DIR}")
   endforeach()
+endif()
+
+if(TARGET starcal_host AND TARGET starcal_cli)
+  starcal_host_test(test_sim_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_sim_cli.cpp
+    LIBS starcal_host LABELS "sim;cli")
+  target_include_directories(test_sim_cli PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+  target_compile_definitions(test_sim_cli PRIVATE STARCAL_CLI_PATH="$<TARGET_FILE:starcal_cli>")
+  add_dependencies(test_sim_cli starcal_cli)
 endif()
