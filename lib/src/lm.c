@@ -588,8 +588,10 @@ static void scale_done(starcal_lm_t *lm)
 
 static void reject_done(starcal_lm_t *lm)
 {
-    if (lm->new_rejects == 0) {
-        // Nothing new since the last solve: x is that solve's answer.
+    // Pass 0 ran with the scale measured at x0, which depends on the starting point; pass
+    // 1 always re-solves with the scale at the solution so that the answer does not.
+    if (lm->new_rejects == 0 && lm->pass >= 2) {
+        // Nothing new since the last robust solve: x is that solve's answer.
         finalize(lm);
         return;
     }
