@@ -205,9 +205,12 @@
 #endif
 
 /* ---- calib: calibration engine ----------------------------------------------------- */
-/** Largest number of frames in one calibration (per-frame state: 160 bytes each). */
+/** Largest number of frames in one calibration (per-frame state: 160 bytes each).
+ * Default: the window's frame capacity, so a full correlation window (500 s at 5 Hz) is
+ * solved whole (400 KB of solver state at 2500 frames); a smaller value makes the
+ * on-board pipeline use the window's first frames and flag window_truncated. */
 #ifndef STARCAL_MAX_CALIB_FRAMES
-#define STARCAL_MAX_CALIB_FRAMES 1024
+#define STARCAL_MAX_CALIB_FRAMES STARCAL_MAX_WINDOW_FRAMES
 #endif
 /** Largest number of window segments (each with its own reference attitude). */
 #ifndef STARCAL_MAX_CALIB_SEGMENTS
