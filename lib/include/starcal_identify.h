@@ -22,8 +22,8 @@
  *     all seven camera intrinsics (Gaussian priors = the configured tolerances) shrinks
  *     the residuals to the centroid noise, and the stars are matched again within a tight
  *     chi-square gate, twice. Every match is then checked on its own (leave-one-out
- *     residual, no second spot or star within the ambiguity radius); a match that fails
- *     is removed, not kept.
+ *     residual, no second spot or star within the ambiguity radius, flux consistent with
+ *     the star's magnitude); a match that fails is removed, not kept.
  *  4. Accepted only if at least `min_matches` verified matches and at least
  *     `min_match_fraction` of the spots are explained; else the next candidate. No
  *     acceptable candidate within the caps -> "no solution" (never a best guess).
@@ -86,6 +86,9 @@ typedef struct starcal_identify_sky {
     double max_pair_rad;  /**< largest separation the pair query covers [rad], > 0 */
     /** Unit vector u_I of star idx (idx < n_stars). */
     starcal_status_t (*star)(const void *user, uint16_t idx, double u_i[3]);
+    /** Magnitude of star idx (for the photometric check); NULL: no magnitudes, the
+     * check is off. */
+    starcal_status_t (*mag)(const void *user, uint16_t idx, float *mag);
     /** Every pair with separation in [lo_rad, hi_rad], written to out (at most cap);
      * *n = number written. STARCAL_ERR_CAPACITY if more exist (out then holds cap). */
     starcal_status_t (*pairs)(const void *user, double lo_rad, double hi_rad,
@@ -118,6 +121,9 @@ typedef struct starcal_identify_config {
                                     with probability exp(-8) = 3e-4) */
     double ambiguity_factor;   /**< a match is ambiguous when a second spot or star lies
                                     within this many tight gates, [1, 10]; default 2 */
+    double photometric_tol_mag; /**< a match is dropped when its spot's flux is off the
+                                    frame's flux-magnitude relation by more than this
+                                    [mag], [0, 10]; 0 disables; default 1 */
     uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
     double min_match_fraction; /**< fraction of the spots that must be explained, [0, 1];
                                     default 0.3 */
@@ -176,6 +182,7 @@ typedef struct starcal_identify_field_ws {
     uint16_t star;    /**< catalogue index */
     uint16_t spot;    /**< matched spot (work index) or STARCAL_IDENTIFY_NONE */
     int32_t visible;  /**< predicted inside the detector */
+    double zp;        /**< photometric zero point log10(flux) + 0.4 mag of the match */
 } starcal_identify_field_ws_t;
 
 /**
@@ -217,6 +224,7 @@ typedef struct starcal_identify {
     double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
+    double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
 } starcal_identify_t;

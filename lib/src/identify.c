@@ -55,6 +55,7 @@ starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
     cfg->model_floor_px = 0.1;
     cfg->gate_sigma = 4.0;
     cfg->ambiguity_factor = 2.0;
+    cfg->photometric_tol_mag = 1.0;
     cfg->min_matches = 6;
     cfg->min_match_fraction = 0.3;
     cfg->max_lis_spots = 12;
@@ -69,6 +70,16 @@ starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
 static starcal_status_t cat_star(const void *user, uint16_t idx, double u_i[3])
 {
     return starcal_catalog_unit((const starcal_catalog_t *)user, idx, u_i);
+}
+
+static starcal_status_t cat_mag(const void *user, uint16_t idx, float *mag)
+{
+    starcal_catalog_star_t star;
+    const starcal_status_t st = starcal_catalog_star((const starcal_catalog_t *)user, idx, &star);
+    if (st == STARCAL_OK) {
+        *mag = star.mag;
+    }
+    return st;
 }
 
 static starcal_status_t cat_pairs(const void *user, double lo_rad, double hi_rad,
@@ -123,6 +134,7 @@ starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
     sky->n_stars = info.star_count;
     sky->max_pair_rad = info.max_pair_angle_rad;
     sky->star = cat_star;
+    sky->mag = cat_mag;
     sky->pairs = cat_pairs;
     sky->cone = cat_cone;
     return STARCAL_OK;
@@ -160,7 +172,8 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
         !in_range(cfg->centroid_sigma_px, 1e-6, 5.0) || !in_range(cfg->focal_tol_rel, 0.0, 0.05) ||
         !in_range(cfg->pp_tol_px, 0.0, 200.0) || !in_range(cfg->distortion_tol_px, 0.0, 50.0) ||
         !in_range(cfg->model_floor_px, 0.0, 5.0) || !in_range(cfg->gate_sigma, 2.0, 10.0) ||
-        !in_range(cfg->ambiguity_factor, 1.0, 10.0) || cfg->min_matches < 4 ||
+        !in_range(cfg->ambiguity_factor, 1.0, 10.0) ||
+        !in_range(cfg->photometric_tol_mag, 0.0, 10.0) || cfg->min_matches < 4 ||
         cfg->min_matches > 64 || !in_range(cfg->min_match_fraction, 0.0, 1.0) ||
         cfg->max_lis_spots < 3 || cfg->max_lis_spots > STARCAL_MAX_IDENTIFY_LIS_SPOTS ||
         cfg->max_triangles < 1 || cfg->max_candidates_per_triangle < 1 ||
@@ -360,7 +373,8 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
         if (best_j == NONE16 || best > g * g || second <= amb * amb * g * g) {
             continue;
         }
-        // The spot must not be near another visible star either.
+        // The spot must not be near another visible star either (scanned only for the few
+        // stars that got this far).
         int clash = 0;
         for (uint32_t k2 = 0; k2 < ctx->n_field && !clash; ++k2) {
             if (k2 != k && ctx->field[k2].visible &&
@@ -678,6 +692,81 @@ static starcal_status_t load_field(starcal_identify_t *ctx, const double q_si[4]
     return STARCAL_OK;
 }
 
+// Attitude (ESOQ-2) of the current matches with the nominal camera's spot vectors into
+// q_si; 0 if it cannot be solved.
+static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
+{
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field && n < STARCAL_MAX_IDENTIFY_SPOTS; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj == NONE16) {
+            continue;
+        }
+        memcpy(ctx->obs[n].b_s, ctx->spots[sj].s_s, sizeof ctx->obs[n].b_s);
+        memcpy(ctx->obs[n].r_i, ctx->field[k].r_i, sizeof ctx->obs[n].r_i);
+        ctx->obs[n].sigma_rad = ctx->ifov_rad;
+        ++n;
+    }
+    starcal_attitude_result_t att;
+    if (starcal_attitude_solve(ctx->obs, n, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+        return 0;
+    }
+    memcpy(q_si, att.q_si, 4 * sizeof q_si[0]);
+    return 1;
+}
+
+// Photometric consistency of the matches: with the zero point z = median over matches of
+// (log10 flux + 0.4 m) (flux proportional to 10^(-0.4 m)), a match whose own value is more
+// than 0.4 photometric_tol_mag from z is removed. Off when the tolerance is 0, the sky
+// has no magnitudes, or fewer than 5 matches have a positive flux (the median would not
+// be robust). Returns a catalogue query status.
+static starcal_status_t photometric_filter(starcal_identify_t *ctx)
+{
+    if (!(ctx->cfg.photometric_tol_mag > 0.0) || ctx->sky.mag == NULL) {
+        return STARCAL_OK;
+    }
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        ctx->field[k].zp = NAN;
+        if (sj == NONE16 || !(ctx->spots[sj].flux > 0.0f)) {
+            continue;
+        }
+        float mag = 0.0f;
+        const starcal_status_t st = ctx->sky.mag(ctx->sky.user, ctx->field[k].star, &mag);
+        if (st != STARCAL_OK) {
+            return st;
+        }
+        if (!isfinite(mag)) {
+            continue;
+        }
+        const double zp = log10((double)ctx->spots[sj].flux) + 0.4 * (double)mag;
+        ctx->field[k].zp = zp;
+        // Insertion into the sorted scratch (n <= STARCAL_MAX_IDENTIFY_SPOTS).
+        uint32_t i = n;
+        while (i > 0 && ctx->zp_sorted[i - 1] > zp) {
+            ctx->zp_sorted[i] = ctx->zp_sorted[i - 1];
+            --i;
+        }
+        ctx->zp_sorted[i] = zp;
+        ++n;
+    }
+    if (n < 5) {
+        return STARCAL_OK;
+    }
+    const double med = (n % 2) ? ctx->zp_sorted[n / 2]
+                               : 0.5 * (ctx->zp_sorted[n / 2 - 1] + ctx->zp_sorted[n / 2]);
+    const double tol = 0.4 * ctx->cfg.photometric_tol_mag;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj != NONE16 && isfinite(ctx->field[k].zp) && fabs(ctx->field[k].zp - med) > tol) {
+            ctx->spot_match[sj] = NONE16;
+            ctx->field[k].spot = NONE16;
+        }
+    }
+    return STARCAL_OK;
+}
+
 // Verification of a hypothesis attitude (step 3 of the outline). The local model starts
 // at (q_si, nominal camera). gate0/grow/cu/cv/amb0 describe the first, loose matching.
 // Returns 1 if accepted (field[].spot hold the verified matches), else 0; *st carries a
@@ -694,9 +783,20 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     memcpy(ctx->fit_q_si, q_si, sizeof ctx->fit_q_si);
     predict_field(ctx, gate0);
     uint32_t n = match_field(ctx, gate0, grow, cu, cv, amb0);
-    // A hypothesis must explain at least two spots beyond the three it was built from
-    // (or five in tracking) before the costlier fits run.
-    if (n < 5) {
+    // A hypothesis must explain at least one spot beyond the three it was built from;
+    // then the attitude alone is re-solved from all its matches (nominal camera, no
+    // camera fit: cheap) and the field matched again with the gate of a full-field
+    // prediction; it must then explain min_matches spots before the costlier fits run.
+    if (n < 4) {
+        return 0;
+    }
+    if (!attitude_from_matches(ctx, ctx->fit_q_si)) {
+        return 0;
+    }
+    const double gate1 = ctx->gate_loose_px + ctx->cfg.focal_tol_rel * ctx->r_max_px;
+    predict_field(ctx, gate1);
+    n = match_field(ctx, gate1, 0.0, 0.0, 0.0, amb0);
+    if (n < ctx->cfg.min_matches) {
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
@@ -724,6 +824,13 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         }
     }
     if (!fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+        return 0;
+    }
+    // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
+    // false spot on an undetected star's position) is not kept.
+    *st = photometric_filter(ctx);
+    if (*st != STARCAL_OK || !enough(ctx, count_matches(ctx)) ||
+        !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
         return 0;
     }
     // Every match on its own: leave-one-out prediction inside the chi-square gate.

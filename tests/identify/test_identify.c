@@ -76,6 +76,16 @@ static starcal_status_t sky_star(const void *user, uint16_t idx, double u_i[3])
     return STARCAL_OK;
 }
 
+static starcal_status_t sky_mag(const void *user, uint16_t idx, float *mag)
+{
+    const sky_t *s = (const sky_t *)user;
+    if (idx >= s->n) {
+        return STARCAL_ERR_RANGE;
+    }
+    *mag = s->mag[idx];
+    return STARCAL_OK;
+}
+
 // First pair index whose cos is below c (strict) or, with strict = 0, at most c; pairs are
 // sorted by cos descending (angle ascending).
 static uint32_t first_index(const sky_t *s, double c, int strict)
@@ -203,6 +213,7 @@ static starcal_identify_sky_t sky_view(void)
     s.n_stars = g_sky.n;
     s.max_pair_rad = SKY_MAX_PAIR_RAD;
     s.star = sky_star;
+    s.mag = sky_mag;
     s.pairs = sky_pairs;
     s.cone = sky_cone;
     return s;
@@ -545,6 +556,38 @@ static void test_no_solution_cases(void **state)
     }
 }
 
+// A false spot exactly where an undetected star images (the one case geometry cannot
+// tell), but 2.5 mag brighter than that star: the photometric check keeps it untied.
+static void test_false_spot_on_missing_star(void **state)
+{
+    (void)state;
+    init_default();
+    sc_rng_t r = {0xFA15Eu};
+    starcal_camera_t tru;
+    true_camera(&tru);
+    int tested = 0;
+    for (int t = 0; t < 6; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &g_frame);
+        if (g_frame.n_true < 10) {
+            continue;
+        }
+        // Spot 4's star becomes "undetected"; a false spot takes its place, 10x brighter.
+        const int star = g_frame.truth[4];
+        g_frame.truth[4] = -1;
+        g_frame.spot[4].u_px += 0.2;
+        g_frame.spot[4].flux *= 10.0f;
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        assert_true(g_res.solved);
+        (void)check_no_wrong(&g_frame, &g_res);
+        assert_true((int)g_res.star_of_spot[4] != star);
+        ++tested;
+    }
+    assert_true(tested >= 3);
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -567,7 +610,8 @@ static void test_bad_inputs(void **state)
         double value;
     } bad[] = {{0, 0.0}, {0, 6.0}, {0, NAN}, {1, -0.01}, {1, 0.06}, {2, -1.0}, {3, 51.0},
                {4, -0.1}, {5, 1.0}, {5, 11.0}, {6, 0.5}, {7, 3.0}, {8, 1.5}, {9, 2.0},
-               {9, 17.0}, {10, 0.0}, {11, 0.0}, {11, 5000.0}, {12, 0.0}};
+               {9, 17.0}, {10, 0.0}, {11, 0.0}, {11, 5000.0}, {12, 0.0}, {13, -1.0},
+               {13, 11.0}};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
         starcal_identify_config_t c = cfg;
         switch (bad[i].field) {
@@ -583,7 +627,8 @@ static void test_bad_inputs(void **state)
         case 9: c.max_lis_spots = (uint32_t)bad[i].value; break;
         case 10: c.max_triangles = (uint32_t)bad[i].value; break;
         case 11: c.max_candidates_per_triangle = (uint32_t)bad[i].value; break;
-        default: c.max_candidates = (uint32_t)bad[i].value; break;
+        case 12: c.max_candidates = (uint32_t)bad[i].value; break;
+        default: c.photometric_tol_mag = bad[i].value; break;
         }
         if (starcal_identify_init(&g_ctx, &c, &sky) != STARCAL_ERR_CONFIG) {
             fail_msg("config case %d accepted", (int)i);
@@ -652,6 +697,7 @@ int main(void)
         cmocka_unit_test(test_lost_in_space_uncalibrated),
         cmocka_unit_test(test_tracking_and_fallback),
         cmocka_unit_test(test_no_solution_cases),
+        cmocka_unit_test(test_false_spot_on_missing_star),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
