@@ -7,9 +7,12 @@
 // frame's time, to keep other processes' noise out). --track: tracking updates from the
 // truth-free prediction of the previous frame's solution propagated by the frame-to-frame
 // attitude change of the previous two solutions (constant-rate), covariance 0.05 deg.
-// Prints median, 99th percentile and worst; the CSV has one row per frame.
+// Times are the calling thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so that other
+// processes on a shared machine do not inflate them. Prints median, 99th percentile and
+// worst; the CSV has one row per frame.
+#include <time.h>
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,6 +28,13 @@
 #include "starcal_math.h"
 
 namespace {
+
+double cpu_us()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
 
 struct Row {
     int64_t frame;
@@ -103,7 +113,7 @@ int main(int argc, char **argv)
         auto &v = spots[fr.id];
         double best = 1e300;
         for (int r = 0; r < repeat; ++r) {
-            const auto t0 = std::chrono::steady_clock::now();
+            const double t0 = cpu_us();
             starcal_status_t st;
             if (track && have >= 1) {
                 // Constant-rate prediction q_k = (q_{k-1} q_{k-2}^-1) q_{k-1}.
@@ -118,9 +128,9 @@ int main(int argc, char **argv)
             } else {
                 st = starcal_identify_lost_in_space(ctx.get(), v.data(), v.size(), res.get());
             }
-            const auto t1 = std::chrono::steady_clock::now();
+            const double t1 = cpu_us();
             if (st != STARCAL_OK) return 4;
-            best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+            best = std::min(best, t1 - t0);
         }
         rows.push_back({fr.id, res->solved, static_cast<int>(res->mode), res->n_matched,
                         res->n_triangles, res->n_candidates, best});

@@ -24,8 +24,16 @@
 #define SKY_MAX_PAIRS 40000
 #define BORESIGHT_MAX_RAD (26.0 * DEG)
 
+#ifdef SC_FIRMWARE_TEST
+// Under QEMU (about 50x slower than the host on a shared machine) a shorter run.
+#define N_LIS_FRAMES 8
+#define N_TRACK_FRAMES 6
+#define N_NULL_FRAMES 1
+#else
+#define N_NULL_FRAMES 5
 #define N_LIS_FRAMES 30
 #define N_TRACK_FRAMES 12
+#endif
 #define MIN_TRUE_FOR_RATE 8      // frames with this many detected stars must be solved...
 #define MIN_LIS_RATE 0.9         // ...at least this often
 #define TOL_ATT_FLOOR_RAD ARCMIN // attitude vs the correct-identification attitude
@@ -517,8 +525,8 @@ static void test_no_solution_cases(void **state)
     sc_rng_t r = {0xF00u};
     starcal_camera_t tru;
     true_camera(&tru);
-    // Only false spots: never a solution.
-    for (int t = 0; t < 5; ++t) {
+    // Only false spots: never a solution (each such frame runs the search to its caps).
+    for (int t = 0; t < N_NULL_FRAMES; ++t) {
         double q[4];
         q_for_boresight(&r, q);
         make_frame(&r, &tru, q, NOISE_PX, 1.0, 20, &g_frame);

@@ -3,6 +3,8 @@
 //   test_identify_e2e samples
 //       the independent simulator's samples: lost-in-space on lis_sample (uncalibrated
 //       optics, 0.3 px, false and missed stars) and gyro tracking on paper_sample;
+//   test_identify_e2e score DATASET OUT
+//       prints the score of an existing `starcal identify` output (benchmarks);
 //   test_identify_e2e sim NAME FRAMES SEED MIN_RATE (--preset P | --scenario FILE)
 //       a set from `starcal simulate`: zero wrong solutions and a correct rate of at least
 //       MIN_RATE over the identifiable frames.
@@ -131,7 +133,13 @@ int main(int argc, char **argv)
     const std::vector<std::string> a(argv + 1, argv + argc);
     if (a.size() == 1 && a[0] == "samples") return run_samples();
     if (a.size() == 7 && a[0] == "sim") return run_sim({a.begin() + 1, a.end()});
-    std::fprintf(stderr, "usage: test_identify_e2e samples | sim NAME FRAMES SEED MIN_RATE "
-                         "(--preset P | --scenario FILE)\n");
+    if (a.size() == 3 && a[0] == "score") {
+        // Score an existing identify output (benchmarks): no pass/fail, the counts only.
+        const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
+        print(a[1].c_str(), idscore::score(a[1], a[2], cat, MIN_TRUE_SPOTS));
+        return 0;
+    }
+    std::fprintf(stderr, "usage: test_identify_e2e samples | score DATASET OUT | sim NAME FRAMES "
+                         "SEED MIN_RATE (--preset P | --scenario FILE)\n");
     return 2;
 }
