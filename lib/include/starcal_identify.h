@@ -10,15 +10,18 @@
  * the error rotation dtheta in S, C_SI,est = exp([dtheta x]) C_SI,true [rad^2].
  *
  * Outline (lost in space):
- *  1. Spots -> unit vectors in S through the nominal camera; the brightest
- *     `max_lis_spots` are used to form triangles in Mortari's pyramid order.
- *  2. For a triangle (i, j, k): the catalogue pairs whose separation matches the spot
- *     angle theta_ij within eps(theta) = eps_abs + eps_rel theta (pair-range search),
- *     joined with the pairs matching theta_ik on the shared star, and the third side and
- *     the handedness (sign of the triple product) checked: candidate star triangles.
+ *  1. Spots -> unit vectors in S through the nominal camera; all triangles of the
+ *     brightest `max_lis_spots` are ranked by the expected number of random star
+ *     triangles that would match them (most distinctive first).
+ *  2. For a triangle with pivot P between its two shorter sides: the catalogue pairs
+ *     whose separation matches each of those sides within eps(theta) (pair-range search;
+ *     eps grows with the separation, docs/identify.md), joined on the shared star, and the
+ *     third side and the handedness (sign of the triple product) checked: candidate star
+ *     triangles.
  *  3. Each candidate is verified: attitude from the three pairs, catalogue stars of the
  *     field (cone search) projected through the nominal camera and matched within a
- *     loose gate derived from the optics tolerances; then a MAP fit of the attitude and
+ *     loose gate derived from the optics tolerances, the attitude re-solved from those
+ *     matches and the field matched again; then a MAP fit of the attitude and
  *     all seven camera intrinsics (Gaussian priors = the configured tolerances) shrinks
  *     the residuals to the centroid noise, and the stars are matched again within a tight
  *     chi-square gate, twice. Every match is then checked on its own (leave-one-out
@@ -41,7 +44,7 @@
  *
  * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
  * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
- * about 250 KiB, dominated by the two pair buffers and the per-star join heads.
+ * about 306 KiB, dominated by the two pair buffers and their join links.
  */
 #ifndef STARCAL_IDENTIFY_H
 #define STARCAL_IDENTIFY_H
