@@ -21,10 +21,12 @@
  * accepted steps update mu *= max(1/3, 1 - (2 rho - 1)^3), rejected ones mu *= nu, nu *= 2.
  * A failed Cholesky raises mu the same way.
  *
- * Robust fitting runs in passes: pass 0 is plain least squares to convergence; each later
- * pass estimates the scale s = 1.4826 MAD of the residual components (a histogram median,
- * see below), rejects blocks with |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves with the
- * Huber or Cauchy loss of that scale. Passes stop when a pass rejects nothing new.
+ * Robust fitting runs in passes: pass 0 estimates the scale s = 1.4826 MAD of the
+ * residual components at x0 (a histogram median) and solves with the Huber or Cauchy loss
+ * of that scale (plain least squares with STARCAL_LM_LOSS_NONE); each later pass
+ * re-estimates s at the current solution, rejects blocks with
+ * |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves. Passes stop when a pass rejects
+ * nothing new, or after a pass that ends without converging.
  *
  * Work is bounded per call: starcal_lm_step() evaluates at most `max_blocks` blocks and
  * returns STARCAL_IN_PROGRESS until the solve has finished (then STARCAL_OK).
@@ -47,7 +49,7 @@ extern "C" {
 /** Maximum parameter count (== STARCAL_MAX_LM_PARAMS from starcal_config.h). */
 #define STARCAL_LM_NMAX STARCAL_MAX_LM_PARAMS
 
-/** Robust loss on a block's residual norm t = |r_b| with scale c = k s. */
+/** Robust loss on a block's residual norm t = |r_b| with c = loss_k s sqrt(m_b). */
 typedef enum starcal_lm_loss {
     STARCAL_LM_LOSS_NONE = 0,   /**< rho(t^2) = t^2 */
     STARCAL_LM_LOSS_HUBER = 1,  /**< t^2 for t <= c, 2 c t - c^2 beyond */
@@ -73,7 +75,7 @@ typedef struct starcal_lm_options {
     double cost_tol;           /**< relative cost decrease bound; default 1e-14 */
     double initial_tau;        /**< mu0 = tau max(D); default 1e-4, in (0, 1e6] */
     starcal_lm_loss_t loss;    /**< default STARCAL_LM_LOSS_HUBER */
-    double loss_k;             /**< c = loss_k s; default 1.345 (Huber 95 % efficiency) */
+    double loss_k;             /**< c = loss_k s sqrt(m_b); default 2.0 (2 % of Gaussian 2-row blocks down-weighted) */
     double reject_sigma;       /**< reject |r_b| > reject_sigma s sqrt(m_b); 0 = off; default 5 */
     uint32_t max_passes;       /**< robust passes after pass 0, 0..20; default 4 */
 } starcal_lm_options_t;
@@ -112,7 +114,7 @@ typedef struct starcal_lm_problem {
 } starcal_lm_problem_t;
 
 /** Result (Ceres tiny_solver Summary shape plus the statistics calibration needs). */
-typedef struct starcal_lm_result {
+typedef struct starcal_lm_result_s {
     starcal_lm_stop_t stop;        /**< stop reason of the last pass */
     uint32_t iterations;           /**< accepted + rejected LM iterations, all passes */
     uint32_t passes;               /**< robust passes run after pass 0 */
@@ -180,6 +182,7 @@ typedef struct starcal_lm {
     double evecs[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
     double prior_info[STARCAL_LM_NMAX];
     uint32_t trial_is_initial;
+    uint32_t pass0_scaled;
     double scale;
     double rms_component;
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];

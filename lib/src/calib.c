@@ -25,7 +25,7 @@ enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3 };
 #define DEG (K_PI / 180.0)
 #define REFIT_ITERS 8
 #define REFIT_TOL_RAD 1e-13
-#define IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
+#define IAICM_MAX_STARS STARCAL_CALIB_IAICM_MAX_STARS
 #define HANDEYE_MIN_ANGLE_RAD (2.0 * DEG)
 
 void starcal_calib_config_default(starcal_calib_config_t *cfg)
@@ -52,6 +52,7 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
     cfg->dist_limit_px = 100.0;
     cfg->cond_max = 1e14;
     cfg->min_rotation_rad = 10.0 * DEG;
+    cfg->prescreen_px = 20.0;
 }
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -166,6 +167,9 @@ static void camera_from_slots(const starcal_calib_t *c, const double *s, starcal
 
 static int obs_rejected(const starcal_calib_t *c, uint32_t i)
 {
+    if ((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) {
+        return 1;
+    }
     if (c->phase == PH_INIT) {
         return 0;
     }
@@ -303,40 +307,71 @@ static void prepare(const starcal_calib_t *c, const double *x, prep_t *p)
 
 // Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
 // wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
-static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t i,
-                                  double r[2], double jslot[2][STARCAL_CALIB_NSLOTS],
-                                  double je[2][3])
+typedef struct {
+    uint32_t k;        // frame
+    uint32_t gen;      // prep generation it was computed for (0 = invalid)
+    double dc[3][3];   // ΔC = C_{G_k G_r}
+    double arel[3][3]; // A = C_{G_r G_0} (A_k - A_r)
+    double ev[3];      // e = A b
+    double ee[3][3];   // exp([e x])
+    double jla[3][3];  // J_l(e) A
+    double mm[3][3];   // C_SG ΔC            (valid when the frame has no time shift)
+    double pp[3][3];   // C_SG ΔC exp(e) C_SGᵀ = C_{S_k S_r}
+} fcache_t;
+
+_Static_assert(sizeof(prep_t) <= sizeof(((starcal_calib_t *)0)->prep_store), "prep_store too small");
+_Static_assert(sizeof(fcache_t) <= sizeof(((starcal_calib_t *)0)->fcache_store), "fcache too small");
+
+// Frame-level part of the ACFCM model (everything that does not depend on the star).
+static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, fcache_t *f)
 {
-    const starcal_calib_obs_t *o = &c->data.obs[i];
-    const uint32_t k = o->frame;
     const starcal_calib_frame_t *fr = &c->data.frames[k];
-    const uint32_t seg = fr->segment;
-    const uint32_t ref = c->seg_ref[seg];
-    double u[3];
-    const starcal_status_t st = star_dir(c, o->star, u);
-    if (st != STARCAL_OK) {
-        return st;
-    }
-    // ΔC = C_{G_k G_r} = C_{G_k G_0} C_{G_r G_0}ᵀ
+    const uint32_t ref = c->seg_ref[fr->segment];
     double ck[3][3];
     double cr[3][3];
-    double dc[3][3];
     starcal_q_to_m3(fr->q_gk_g0, ck);
     starcal_q_to_m3(c->data.frames[ref].q_gk_g0, cr);
-    starcal_m3_mult(CM3(ck), CM3(cr), dc);
-    // A = C_{G_r G_0} (A_k - A_r): bias integral relative to the reference frame.
-    double arel[3][3];
+    starcal_m3_mult(CM3(ck), CM3(cr), f->dc);
     double ad[3][3];
     for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) {
             ad[a][b] = c->a_k[k][a][b] - c->a_k[ref][a][b];
         }
     }
-    starcal_m3_mul(CM3(cr), CM3(ad), arel);
-    double ev[3];
-    starcal_m3_mulv(CM3(arel), p->bias, ev);
-    double ee[3][3];
-    m3_exp(ev, ee);
+    starcal_m3_mul(CM3(cr), CM3(ad), f->arel);
+    starcal_m3_mulv(CM3(f->arel), p->bias, f->ev);
+    m3_exp(f->ev, f->ee);
+    double jle[3][3];
+    so3_jl(f->ev, jle);
+    starcal_m3_mul(CM3(jle), CM3(f->arel), f->jla);
+    double t[3][3];
+    starcal_m3_mul(CM3(p->c_sg), CM3(f->dc), f->mm);
+    starcal_m3_mul(CM3(f->mm), CM3(f->ee), t);
+    starcal_m3_mult(CM3(t), CM3(p->c_sg), f->pp);
+    f->k = k;
+}
+
+// Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
+// wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
+// `fc` caches the frame-level terms (recomputed when its frame or generation differs).
+static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t gen,
+                                  fcache_t *fc, uint32_t i, double r[2],
+                                  double jslot[2][STARCAL_CALIB_NSLOTS], double je[2][3])
+{
+    const starcal_calib_obs_t *o = &c->data.obs[i];
+    const uint32_t k = o->frame;
+    const uint32_t seg = c->data.frames[k].segment;
+    double u[3];
+    const starcal_status_t st = star_dir(c, o->star, u);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (fc->gen != gen || fc->k != k || gen == 0) {
+        acfcm_frame(c, p, k, fc);
+        fc->gen = gen;
+    }
+    double(*dc)[3] = fc->dc;
+    double(*ee)[3] = fc->ee;
     // z = C_{S_r I} u, w = C_SGᵀ z, w' = exp(e) w, y = ΔC w' (G_k), s = C_SG R y.
     double z[3];
     double w[3];
@@ -381,14 +416,20 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
         }
     }
     // M = C_SG R ΔC (maps G_r to S_k); P = M exp(e) C_SGᵀ = C_{S_k S_r}.
-    double m1[3][3];
-    double mm[3][3];
-    double pp[3][3];
-    double tmp[3][3];
-    starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
-    starcal_m3_mul(CM3(m1), CM3(dc), mm);
-    starcal_m3_mul(CM3(mm), CM3(ee), tmp);
-    starcal_m3_mult(CM3(tmp), CM3(p->c_sg), pp);
+    double mm_l[3][3];
+    double pp_l[3][3];
+    double(*mm)[3] = fc->mm;
+    double(*pp)[3] = fc->pp;
+    if (tau != 0.0) {
+        double m1[3][3];
+        double tmp[3][3];
+        starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
+        starcal_m3_mul(CM3(m1), CM3(dc), mm_l);
+        starcal_m3_mul(CM3(mm_l), CM3(ee), tmp);
+        starcal_m3_mult(CM3(tmp), CM3(p->c_sg), pp_l);
+        mm = mm_l;
+        pp = pp_l;
+    }
     // Reference attitude: ∂s/∂a = P (-[z x]) J_l(a).
     double zk[3][3];
     double dsa[3][3];
@@ -416,16 +457,16 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
     starcal_m3_mul(CM3(dm), CM3(p->jl_m), dmj);
     double jsm[2][3];
     m23_mul33(CM3(js), CM3(dmj), jsm);
-    // Gyro error e in G_r: ∂s/∂e = M (-[w' x]).
+    // Gyro error e in G_r: ∂s/∂e = M (-[w' x]) J_l(e) (J_l(e) = I for the noise term).
     double wk[3][3];
     double dse[3][3];
     starcal_m3_skew(wp, wk);
     starcal_m3_mul(CM3(mm), CM3(wk), dse);
     double jse[2][3];
     m23_mul33(CM3(js), CM3(dse), jse);
-    // Bias: ∂s/∂b = ∂s/∂e A.
+    // Bias: ∂s/∂b = ∂s/∂e J_l(e) A.
     double dsb[3][3];
-    starcal_m3_mul(CM3(dse), CM3(arel), dsb);
+    starcal_m3_mul(CM3(dse), CM3(fc->jla), dsb);
     double jsb[2][3];
     m23_mul33(CM3(js), CM3(dsb), jsb);
     // Time offset: ∂s/∂dt = C_SG (ω x R y).
@@ -456,10 +497,10 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     const double *th = c->data.table_rad[o->frame];
     const double beta = p->sl[STARCAL_CALIB_SLOT_LAB_BETA];
     const double gam = p->sl[STARCAL_CALIB_SLOT_LAB_GAMMA];
-    // u_L(β, γ) = (cos γ sin β, sin γ, cos γ cos β); C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ.
-    const double ul[3] = {cos(gam) * sin(beta), sin(gam), cos(gam) * cos(beta)};
-    const double dub[3] = {cos(gam) * cos(beta), 0.0, -cos(gam) * sin(beta)};
-    const double dug[3] = {-sin(gam) * sin(beta), cos(gam), -sin(gam) * cos(beta)};
+    // Paper eq. 4: u_L(β, γ) = (cos β cos γ, sin β cos γ, sin γ); C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ.
+    const double ul[3] = {cos(beta) * cos(gam), sin(beta) * cos(gam), sin(gam)};
+    const double dub[3] = {-sin(beta) * cos(gam), cos(beta) * cos(gam), 0.0};
+    const double dug[3] = {-cos(beta) * sin(gam), -sin(beta) * sin(gam), cos(gam)};
     const double ex[3] = {th[0], 0.0, 0.0};
     const double ey[3] = {0.0, th[1], 0.0};
     double rx[3][3];
@@ -604,6 +645,51 @@ static void fwd_big(uint32_t m, const double *l, double *b, uint32_t stride, uin
     }
 }
 
+// Unprojected unit direction s of pixel (u, v) and its derivatives: from
+// P_s ds + P_θ dθ = duv with ds = T a (T a tangent basis at s), ∂s/∂θ = -T (P_s T)⁻¹ P_θ
+// and ∂s/∂uv = T (P_s T)⁻¹. Returns 0 when not invertible there.
+static int unproj_deriv(const starcal_camera_t *cam, double u, double v, double s[3],
+                        double dsdt[3][7], double dsduv[3][2])
+{
+    if (starcal_camera_unproject(cam, u, v, s) != STARCAL_OK) {
+        return 0;
+    }
+    double uv[2];
+    double jp[2][7];
+    double js[2][3];
+    if (starcal_camera_project(cam, s, uv, jp, js) != STARCAL_OK) {
+        return 0;
+    }
+    const double ax[3] = {1.0, 0.0, 0.0};
+    double t1[3];
+    double t2[3];
+    double tt[3];
+    starcal_v3_cross(s, ax, tt);
+    if (starcal_v3_normalize(tt, t1) != STARCAL_OK) {
+        return 0;
+    }
+    starcal_v3_cross(s, t1, t2);
+    double m2[2][2];
+    for (int rr = 0; rr < 2; ++rr) {
+        m2[rr][0] = starcal_v3_dot(js[rr], t1);
+        m2[rr][1] = starcal_v3_dot(js[rr], t2);
+    }
+    const double det = m2[0][0] * m2[1][1] - m2[0][1] * m2[1][0];
+    if (!(fabs(det) > 0.0)) {
+        return 0;
+    }
+    const double mi[2][2] = {{m2[1][1] / det, -m2[0][1] / det}, {-m2[1][0] / det, m2[0][0] / det}};
+    for (int d = 0; d < 3; ++d) {
+        for (int cc = 0; cc < 2; ++cc) {
+            dsduv[d][cc] = t1[d] * mi[0][cc] + t2[d] * mi[1][cc];
+        }
+        for (int q = 0; q < 7; ++q) {
+            dsdt[d][q] = -(dsduv[d][0] * jp[0][q] + dsduv[d][1] * jp[1][q]);
+        }
+    }
+    return 1;
+}
+
 // Frame k's whitened interstar-cosine residuals (paper eq. 8/14, extended to the §4
 // distortion model) and their Jacobian wrt the intrinsics. Unprojected direction s(θ,
 // uv): from P_s ds + P_θ dθ = duv with ds = T a (T a tangent basis at s),
@@ -612,63 +698,43 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
                                     int want_j, starcal_lm_block_t *out)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
-    uint32_t n = fr->n_obs;
-    if (n > IAICM_MAX_STARS) {
-        n = IAICM_MAX_STARS;
+    starcal_calib_iaicm_scratch_t *w = &c->iaicm;
+    uint32_t *idx = w->idx;
+    uint32_t n = 0;
+    for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs && n < IAICM_MAX_STARS; ++i) {
+        if (!((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u)) {
+            idx[n++] = i;
+        }
     }
     out->rows = 0;
     if (n < 3) {
         return STARCAL_OK;
     }
-    double sdir[IAICM_MAX_STARS][3];
-    double vdir[IAICM_MAX_STARS][3];
-    double dsdt[IAICM_MAX_STARS][3][7];
-    double dsduv[IAICM_MAX_STARS][3][2];
+    double(*sdir)[3] = w->sdir;
+    double(*vdir)[3] = w->vdir;
+    double(*dsdt)[3][7] = w->dsdt;
+    double(*dsduv)[3][2] = w->dsduv;
+    double(*sw)[3] = w->sw;
+    double(*dsduvw)[3][2] = w->dsduvw;
+    double dummy[3][7];
     for (uint32_t a = 0; a < n; ++a) {
-        const starcal_calib_obs_t *o = &c->data.obs[fr->first_obs + a];
+        const starcal_calib_obs_t *o = &c->data.obs[idx[a]];
         const starcal_status_t st = star_dir(c, o->star, vdir[a]);
         if (st != STARCAL_OK) {
             return st;
         }
-        if (starcal_camera_unproject(&p->cam, (double)o->u_px, (double)o->v_px, sdir[a]) !=
-            STARCAL_OK) {
+        if (!unproj_deriv(&p->cam, (double)o->u_px, (double)o->v_px, sdir[a], dsdt[a],
+                          dsduv[a])) {
             return STARCAL_OK;
         }
-        double uv[2];
-        double jp[2][7];
-        double js[2][3];
-        if (starcal_camera_project(&p->cam, sdir[a], uv, jp, js) != STARCAL_OK) {
-            return STARCAL_OK;
-        }
-        // Tangent basis: t1 ⟂ s from the least-aligned axis, t2 = s x t1.
-        const double ax[3] = {1.0, 0.0, 0.0};
-        double t1[3];
-        double t2[3];
-        double tt[3];
-        starcal_v3_cross(sdir[a], ax, tt);
-        if (starcal_v3_normalize(tt, t1) != STARCAL_OK) {
-            return STARCAL_OK;
-        }
-        starcal_v3_cross(sdir[a], t1, t2);
-        double m2[2][2];
-        for (int rr = 0; rr < 2; ++rr) {
-            m2[rr][0] = starcal_v3_dot(js[rr], t1);
-            m2[rr][1] = starcal_v3_dot(js[rr], t2);
-        }
-        const double det = m2[0][0] * m2[1][1] - m2[0][1] * m2[1][0];
-        if (!(fabs(det) > 0.0)) {
-            return STARCAL_OK;
-        }
-        const double mi[2][2] = {{m2[1][1] / det, -m2[0][1] / det},
-                                 {-m2[1][0] / det, m2[0][0] / det}};
-        // ∂s/∂uv = T M⁻¹ (3x2)
-        for (int d = 0; d < 3; ++d) {
-            for (int cc = 0; cc < 2; ++cc) {
-                dsduv[a][d][cc] = t1[d] * mi[0][cc] + t2[d] * mi[1][cc];
+        if (c->iaicm_freeze) {
+            if (!unproj_deriv(&c->iaicm_wcam, (double)o->u_px, (double)o->v_px, sw[a], dummy,
+                              dsduvw[a])) {
+                return STARCAL_OK;
             }
-            for (int q = 0; q < 7; ++q) {
-                dsdt[a][d][q] = -(dsduv[a][d][0] * jp[0][q] + dsduv[a][d][1] * jp[1][q]);
-            }
+        } else {
+            memcpy(sw[a], sdir[a], sizeof sw[a]);
+            memcpy(dsduvw[a], dsduv[a], sizeof dsduvw[a]);
         }
     }
     const uint32_t m = 2u * n - 3u;
@@ -705,8 +771,8 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
             double gi = 0.0;
             double gj = 0.0;
             for (int d = 0; d < 3; ++d) {
-                gi += sdir[j][d] * dsduv[i][d][cc];
-                gj += sdir[i][d] * dsduv[j][d][cc];
+                gi += sw[j][d] * dsduvw[i][d][cc];
+                gj += sw[i][d] * dsduvw[j][d][cc];
             }
             gm[row * gs + 2u * i + (uint32_t)cc] = gi * c->cfg.centroid_sigma_px;
             gm[row * gs + 2u * j + (uint32_t)cc] = gj * c->cfg.centroid_sigma_px;
@@ -741,28 +807,37 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
                                    starcal_lm_block_t *out)
 {
     starcal_calib_t *c = (starcal_calib_t *)user;
-    prep_t p;
-    prepare(c, x, &p);
     out->rows = 0;
+    if (c->cfg.method != STARCAL_CALIB_IAICM && ((c->prescreen_bad[b >> 3] >> (b & 7u)) & 1u)) {
+        return STARCAL_OK;
+    }
+    prep_t *pc = (prep_t *)(void *)c->prep_store;
+    if (c->prep_gen == 0 || memcmp(c->prep_x, x, sizeof(double) * c->n_lm) != 0) {
+        prepare(c, x, pc);
+        memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
+        c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+    }
+    const prep_t *pp = pc;
+    fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
     if (c->cfg.method == STARCAL_CALIB_IAICM) {
-        return iaicm_frame(c, &p, b, want_j, out);
+        return iaicm_frame(c, pp, b, want_j, out);
     }
     double r[2];
     double js[2][STARCAL_CALIB_NSLOTS];
     double jl[2][3];
     starcal_status_t st;
     if (c->cfg.method == STARCAL_CALIB_ACFCM) {
-        st = acfcm_obs(c, &p, b, r, want_j ? js : NULL, NULL);
+        st = acfcm_obs(c, pp, c->prep_gen, fc, b, r, want_j ? js : NULL, NULL);
     } else if (c->cfg.method == STARCAL_CALIB_LAB) {
-        st = lab_obs(c, &p, b, r, want_j ? js : NULL);
+        st = lab_obs(c, pp, b, r, want_j ? js : NULL);
     } else {
         const uint32_t k = c->data.obs[b].frame;
         if ((int32_t)k != c->last_frame || b <= c->last_block) {
-            refit_frame(c, &p.cam, k, c->q_si[k], NULL, NULL);
+            refit_frame(c, &pp->cam, k, c->q_si[k], NULL, NULL);
             c->last_frame = (int32_t)k;
         }
         c->last_block = b;
-        st = ba_obs(c, &p, b, c->q_si[k], r, want_j ? js : NULL, jl);
+        st = ba_obs(c, pp, b, c->q_si[k], r, want_j ? js : NULL, jl);
         out->group = k;
     }
     if (st < 0) {
@@ -847,7 +922,7 @@ static int cfg_ok(const starcal_calib_config_t *g)
                         g->time_offset_sigma_s, g->residual_factor, g->residual_floor_px,
                         g->sigma_pp_max_px, g->sigma_f_max_mm, g->dist_corner_max_px,
                         g->f_ratio_limits[0], g->f_ratio_limits[1], g->dist_limit_px,
-                        g->cond_max, g->min_rotation_rad};
+                        g->cond_max, g->min_rotation_rad, g->prescreen_px};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
         if (!isfinite(v[i])) {
             return 0;
@@ -865,10 +940,57 @@ static int cfg_ok(const starcal_calib_config_t *g)
         return 0;
     }
     if (!(g->f_ratio_limits[0] > 0.0) || !(g->f_ratio_limits[1] > g->f_ratio_limits[0]) ||
-        !(g->cond_max > 1.0) || g->min_rotation_rad < 0.0) {
+        !(g->cond_max > 1.0) || g->min_rotation_rad < 0.0 || g->prescreen_px < 0.0) {
         return 0;
     }
     return 1;
+}
+
+// Lab: initial collimator direction from the star image of the frame with the smallest
+// table angles, u_L = C_TL(θ)ᵀ C_ST0ᵀ s (s unprojected with the initial camera);
+// β = atan2(y, x), γ = asin(z); γ is kept 1e-6 rad off ±90° where β is undefined.
+static void lab_initial_direction(const starcal_calib_t *c, double bg[2])
+{
+    bg[0] = 0.0;
+    bg[1] = 0.5 * K_PI - 1e-3;
+    uint32_t best = 0;
+    double bmin = 1e300;
+    for (uint32_t k = 0; k < c->data.n_frames; ++k) {
+        const double a = fabs(c->data.table_rad[k][0]) + fabs(c->data.table_rad[k][1]);
+        if (a < bmin && c->data.frames[k].n_obs > 0) {
+            bmin = a;
+            best = k;
+        }
+    }
+    const starcal_calib_obs_t *o = &c->data.obs[c->data.frames[best].first_obs];
+    double s[3];
+    if (starcal_camera_unproject(&c->init_model.camera, (double)o->u_px, (double)o->v_px, s) !=
+        STARCAL_OK) {
+        return;
+    }
+    const double ex[3] = {c->data.table_rad[best][0], 0.0, 0.0};
+    const double ey[3] = {0.0, c->data.table_rad[best][1], 0.0};
+    double rx[3][3];
+    double ry[3][3];
+    double rxy[3][3];
+    double cst[3][3];
+    m3_exp(ex, rx);
+    m3_exp(ey, ry);
+    starcal_m3_mul(CM3(rx), CM3(ry), rxy);
+    starcal_q_to_m3(c->q_sg0, cst);
+    double t[3];
+    double ul[3];
+    starcal_m3_tmulv(CM3(cst), s, t);
+    starcal_m3_mulv(CM3(rxy), t, ul);
+    bg[0] = atan2(ul[1], ul[0]);
+    const double z = ul[2] > 1.0 ? 1.0 : (ul[2] < -1.0 ? -1.0 : ul[2]);
+    bg[1] = asin(z);
+    const double lim = 0.5 * K_PI - 1e-6;
+    if (bg[1] > lim) {
+        bg[1] = lim;
+    } else if (bg[1] < -lim) {
+        bg[1] = -lim;
+    }
 }
 
 static uint32_t add_slot(starcal_calib_t *c, starcal_lm_problem_t *p, uint32_t slot, double x0,
@@ -933,8 +1055,10 @@ static starcal_status_t build_problem(starcal_calib_t *c)
         }
     }
     if (m == STARCAL_CALIB_LAB) {
-        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_BETA, 0.0, 0.0, 0.0);
-        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_GAMMA, 0.0, 0.0, 0.0);
+        double bg[2];
+        lab_initial_direction(c, bg);
+        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_BETA, bg[0], 0.0, 0.0);
+        ok &= add_slot(c, &p, STARCAL_CALIB_SLOT_LAB_GAMMA, bg[1], 0.0, 0.0);
     }
     if (!ok) {
         return STARCAL_ERR_CAPACITY;
@@ -947,6 +1071,8 @@ static starcal_status_t build_problem(starcal_calib_t *c)
     p.n_blocks = (m == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
     c->last_frame = -1;
     c->last_block = 0;
+    c->prep_gen = 0;
+    ((fcache_t *)(void *)c->fcache_store)->gen = 0;
     return starcal_lm_init(&c->lm, &c->cfg.lm, &p);
 }
 
@@ -1106,6 +1232,8 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
     c->cursor = 0;
     c->cursor2 = 0;
     memset(c->post, 0, sizeof c->post);
+    memset(c->prescreen_bad, 0, sizeof c->prescreen_bad);
+    c->n_prescreen_bad = 0;
     c->phase = lab ? PH_LM : PH_INIT;
     if (lab) {
         const starcal_status_t st = build_problem(c);
@@ -1121,7 +1249,7 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
 /* ---- INIT sweep: per-frame attitude by Horn + Gauss–Newton, hand-eye mounting ------- */
 
 enum { POST_SU = 0, POST_SV, POST_N, POST_REFIT_SS, POST_REFIT_N, POST_INST_SS, POST_INST_N,
-       POST_FRAMES, POST_HE0 };
+       POST_FRAMES, POST_UNUSABLE, POST_HE0 };
 
 static void init_frame(starcal_calib_t *c, uint32_t k)
 {
@@ -1147,6 +1275,41 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
     double q[4] = {1.0, 0.0, 0.0, 0.0};
     if (used >= 2 && horn_quat(CM3(s3), q) == STARCAL_OK) {
         refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        // Gross-outlier screen: drop the worst star image while it is further than
+        // prescreen_px from the fit and refit (at most a third of the frame).
+        for (uint32_t round = 0; c->cfg.prescreen_px > 0.0 && round < used / 3u; ++round) {
+            double worst = 0.0;
+            uint32_t wi = 0;
+            double r3[3][3];
+            starcal_q_to_m3(q, r3);
+            for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
+                if (obs_rejected(c, i)) {
+                    continue;
+                }
+                const starcal_calib_obs_t *o = &c->data.obs[i];
+                double u[3];
+                double s[3];
+                double uv[2];
+                double e = 1e300;
+                if (star_dir(c, o->star, u) == STARCAL_OK) {
+                    starcal_m3_mulv(CM3(r3), u, s);
+                    if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
+                        STARCAL_OK) {
+                        e = hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
+                    }
+                }
+                if (e > worst) {
+                    worst = e;
+                    wi = i;
+                }
+            }
+            if (!(worst > c->cfg.prescreen_px)) {
+                break;
+            }
+            c->prescreen_bad[wi >> 3] = (uint8_t)(c->prescreen_bad[wi >> 3] | (1u << (wi & 7u)));
+            ++c->n_prescreen_bad;
+            refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        }
     }
     memcpy(c->q_si[k], q, sizeof q);
     memcpy(c->q_si_inst[k], q, sizeof q);
@@ -1206,6 +1369,8 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     const int gyro = (m == STARCAL_CALIB_ACFCM && c->cfg.gyro_cov);
     double bk[STARCAL_MAX_LM_PARAMS][3];
     memset(bk, 0, sizeof bk);
+    fcache_t fcl;
+    fcl.gen = 0;
     uint32_t used = 0;
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
         if (obs_rejected(c, i)) {
@@ -1217,13 +1382,16 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         double jl[2][3];
         starcal_status_t st = 1;
         if (m == STARCAL_CALIB_ACFCM) {
-            st = acfcm_obs(c, p, i, r, gyro ? js : NULL, gyro ? je : NULL);
+            st = acfcm_obs(c, p, 1u, &fcl, i, r, gyro ? js : NULL, gyro ? je : NULL);
         } else if (m == STARCAL_CALIB_LAB) {
             st = lab_obs(c, p, i, r, NULL);
         } else if (m == STARCAL_CALIB_BA) {
             st = ba_obs(c, p, i, c->q_si[k], r, NULL, jl);
         }
         if (st != STARCAL_OK) {
+            // Not imaged at the solution (e.g. a misidentified star behind the sensor):
+            // it never entered the fit; count it with the rejected outliers.
+            c->post[POST_UNUSABLE] += 1.0;
             continue;
         }
         ++used;
@@ -1481,9 +1649,9 @@ static void build_result(starcal_calib_t *c)
     prepare(c, lr->x, &p);
     r->camera = p.cam;
     // Covariance: the LM's plus, for ACFCM, the gyro sandwich H⁻¹ M H⁻¹ (H unit-weight).
-    static double s_cov[STARCAL_LM_NMAX][STARCAL_LM_NMAX];
+    double(*s_cov)[STARCAL_LM_NMAX] = c->scr_cov;
     const uint32_t n = c->n_lm;
-    memcpy(s_cov, lr->cov, sizeof s_cov);
+    memcpy(s_cov, lr->cov, sizeof c->scr_cov);
     r->gyro_cov_included = 0;
     if (g->method == STARCAL_CALIB_ACFCM && g->gyro_cov) {
         const double bs2 = g->estimate_bias ? 0.0 : g->gyro_bias_sigma_rad_s * g->gyro_bias_sigma_rad_s;
@@ -1497,14 +1665,14 @@ static void build_result(starcal_calib_t *c)
                 mm[a * n + b] += bs2 * v;
             }
         }
-        double hl[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
+        double *hl = c->scr_a;
         for (uint32_t a = 0; a < n; ++a) {
             for (uint32_t b = 0; b < n; ++b) {
                 hl[a * n + b] = lr->h[a][b];
             }
         }
         if (starcal_mat_cholesky(n, hl) == STARCAL_OK) {
-            double hinv[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
+            double *hinv = c->scr_b;
             starcal_mat_chol_inverse(n, hl, hinv);
             for (uint32_t a = 0; a < n; ++a) {
                 for (uint32_t b = 0; b < n; ++b) {
@@ -1577,7 +1745,8 @@ static void build_result(starcal_calib_t *c)
     }
     r->frames_used = (uint32_t)(c->post[POST_FRAMES] + 0.5);
     r->iterations = lr->iterations;
-    r->outliers_rejected = lr->blocks_rejected;
+    r->outliers_rejected =
+        lr->blocks_rejected + c->n_prescreen_bad + (uint32_t)(c->post[POST_UNUSABLE] + 0.5);
     r->condition_number = lr->condition_number;
     r->n_est = n;
     for (uint32_t a = 0; a < n; ++a) {
@@ -1951,6 +2120,98 @@ starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf, size
         return STARCAL_ERR_CALIB_BLOB;
     }
     c->installed = m;
+    return STARCAL_OK;
+}
+
+/* ---- test hooks -------------------------------------------------------------------- */
+
+starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b, const double *x,
+                                          int want_j, starcal_lm_block_t *out, uint32_t *n_lm)
+{
+    if (c == NULL || x == NULL || out == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (c->magic != CALIB_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if ((c->state != ST_RUNNING && c->state != ST_DONE) || c->phase == PH_INIT) {
+        return STARCAL_ERR_STATE;
+    }
+    const uint32_t nb = (c->cfg.method == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
+    if (b >= nb) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (n_lm != NULL) {
+        *n_lm = c->n_lm;
+    }
+    // Mark the frame as already refitted so bundle adjustment keeps the stored attitude.
+    const int32_t saved_frame = c->last_frame;
+    const uint32_t saved_block = c->last_block;
+    if (c->cfg.method == STARCAL_CALIB_BA) {
+        c->last_frame = (int32_t)c->data.obs[b].frame;
+        c->last_block = (b > 0) ? b - 1u : 0u;
+        if (b == 0) {
+            c->last_frame = (int32_t)c->data.obs[b].frame;
+        }
+    }
+    if (c->cfg.method == STARCAL_CALIB_IAICM) {
+        if (want_j) {
+            double sl[STARCAL_CALIB_NSLOTS];
+            slot_values(c, x, sl);
+            camera_from_slots(c, sl, &c->iaicm_wcam);
+        }
+        c->iaicm_freeze = 1;
+    }
+    starcal_status_t st;
+    if (c->cfg.method == STARCAL_CALIB_BA && b == 0) {
+        // b <= last_block would force a refit: evaluate directly.
+        prep_t p;
+        prepare(c, x, &p);
+        double r[2];
+        double js[2][STARCAL_CALIB_NSLOTS];
+        double jl[2][3];
+        out->rows = 0;
+        st = ba_obs(c, &p, 0, c->q_si[c->data.obs[0].frame], r, js, jl);
+        if (st == STARCAL_OK) {
+            out->rows = 2;
+            out->group = c->data.obs[0].frame;
+            for (int a = 0; a < 2; ++a) {
+                out->r[a] = r[a];
+                for (uint32_t q = 0; q < c->n_lm; ++q) {
+                    out->j[a][q] = js[a][c->lm_to_slot[q]];
+                }
+                for (int d = 0; d < 3; ++d) {
+                    out->jl[a][d] = jl[a][d];
+                }
+            }
+        }
+        st = (st > 0) ? STARCAL_OK : st;
+    } else {
+        st = calib_eval(c, b, x, want_j, out);
+    }
+    c->last_frame = saved_frame;
+    c->last_block = saved_block;
+    c->iaicm_freeze = 0;
+    return st;
+}
+
+starcal_status_t starcal_calib_debug_x0(const starcal_calib_t *c, double *x, uint8_t *slots,
+                                        uint32_t *n_lm)
+{
+    if (c == NULL || x == NULL || slots == NULL || n_lm == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (c->magic != CALIB_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if ((c->state != ST_RUNNING && c->state != ST_DONE) || c->phase == PH_INIT) {
+        return STARCAL_ERR_STATE;
+    }
+    *n_lm = c->n_lm;
+    for (uint32_t i = 0; i < c->n_lm; ++i) {
+        x[i] = c->lm.prob.param[i].x0;
+        slots[i] = c->lm_to_slot[i];
+    }
     return STARCAL_OK;
 }
 
