@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Run the end-to-end program on the host and under QEMU and compare their results.
+
+  compare_fw_e2e.py [--timeout S] --host HOST_EXE --firmware <qemu command line...>
+
+Both must print a result block between "FWE2E BEGIN" and "FWE2E END <n>" (lines
+`key d <16 hex digits of the double> <decimal>` or `key i <integer>`) and exit 0 (the
+calibration accepted). The keys must be the same, integers equal, doubles within
+REL_TOL relative: glibc and newlib differ in the last bits of sin/cos/atan2, and the
+differences propagate through identification and the least-squares solve. Prints every
+differing double with both values, the bit-identical count and the worst relative
+difference; the firmware's own output (icount, stack, ram lines) is passed through.
+"""
+import argparse
+import struct
+import subprocess
+import sys
+
+REL_TOL = 1e-9
+
+
+def run(cmd, timeout, what):
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+    except FileNotFoundError:
+        sys.exit(f"fw_e2e: {what} {cmd[0]} not found: build the host-release preset first "
+                 "(fw_e2e_host) or configure with -DSTARCAL_FW_E2E_HOST_EXE=<path>")
+    except subprocess.TimeoutExpired:
+        sys.exit(f"fw_e2e: {what} did not finish in {timeout} s")
+    if p.returncode != 0:
+        sys.stdout.write(p.stdout[-3000:] + p.stderr[-2000:])
+        sys.exit(f"fw_e2e: {what} exited with {p.returncode}")
+    return p.stdout
+
+
+def block(text, what):
+    lines = text.splitlines()
+    try:
+        b = lines.index("FWE2E BEGIN")
+    except ValueError:
+        sys.exit(f"fw_e2e: no FWE2E BEGIN in the {what} output")
+    out = []
+    for line in lines[b + 1:]:
+        if line.startswith("FWE2E END "):
+            if int(line.split()[2]) != len(out) or not out:
+                sys.exit(f"fw_e2e: {what} block has {len(out)} lines, says {line}")
+            return out
+        parts = line.split()
+        if len(parts) < 3 or parts[1] not in ("d", "i"):
+            sys.exit(f"fw_e2e: malformed {what} line {line!r}")
+        out.append((parts[0], parts[1], parts[2]))
+    sys.exit(f"fw_e2e: no FWE2E END in the {what} output")
+
+
+def dbl(h):
+    return struct.unpack("<d", struct.pack("<Q", int(h, 16)))[0]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--timeout", type=float, default=240)
+    ap.add_argument("--host", required=True)
+    ap.add_argument("--firmware", nargs=argparse.REMAINDER, required=True)
+    a = ap.parse_args()
+    host_out = run([a.host], a.timeout, "host program")
+    fw_out = run(a.firmware, a.timeout, "firmware under QEMU")
+    print("---- firmware output (measurements) ----")
+    for line in fw_out.splitlines():
+        if line.startswith(("icount", "stack", "ram", "solver", "dataset", "frames:", "  ")):
+            print(line)
+    h = block(host_out, "host")
+    f = block(fw_out, "firmware")
+    if [k for k, _, _ in h] != [k for k, _, _ in f]:
+        print(f"fw_e2e: key lists differ: host {[k for k, _, _ in h]} firmware {[k for k, _, _ in f]}")
+        return 1
+    bad = 0
+    identical = 0
+    worst = (0.0, "")
+    for (key, kind, hv), (_, fkind, fv) in zip(h, f):
+        if kind != fkind:
+            print(f"fw_e2e: {key}: kind {kind} vs {fkind}")
+            bad += 1
+            continue
+        if kind == "i":
+            if hv != fv:
+                print(f"fw_e2e: {key}: host {hv} firmware {fv}")
+                bad += 1
+            continue
+        if hv == fv:
+            identical += 1
+            continue
+        x, y = dbl(hv), dbl(fv)
+        scale = max(abs(x), abs(y))
+        rel = abs(x - y) / scale if scale > 0 else 0.0
+        if rel > worst[0]:
+            worst = (rel, key)
+        flag = "FAIL" if not rel <= REL_TOL else "ok"
+        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} ({flag})")
+        if not rel <= REL_TOL:
+            bad += 1
+    n_d = sum(1 for _, k, _ in h if k == "d")
+    print(f"fw_e2e: {len(h)} values, {identical} of {n_d} doubles bit-identical, worst relative "
+          f"difference {worst[0]:.3g} ({worst[1] or '-'}), tolerance {REL_TOL:g}")
+    if bad:
+        print(f"fw_e2e: {bad} values differ beyond tolerance")
+        return 1
+    print("fw_e2e: host and firmware agree")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
