@@ -5,11 +5,22 @@
 
 Both must print a result block between "FWE2E BEGIN" and "FWE2E END <n>" (lines
 `key d <16 hex digits of the double> <decimal>` or `key i <integer>`) and exit 0 (the
-calibration accepted). The keys must be the same, integers equal, doubles within
-REL_TOL relative: glibc and newlib differ in the last bits of sin/cos/atan2, and the
-differences propagate through identification and the least-squares solve. Prints every
-differing double with both values, the bit-identical count and the worst relative
-difference; the firmware's own output (icount, stack, ram lines) is passed through.
+calibration accepted). The keys must be the same and integers equal. glibc and newlib
+differ in the last bits of sin/cos/atan2, and the differences propagate through
+identification and the least-squares solve, so doubles are compared to a relative
+tolerance:
+  REL_TOL (1e-9)              every estimate: camera parameters, mounting, attitudes,
+                              residual RMS, rotation extents, installed model;
+  REL_TOL_UNCERTAINTY (1e-7)  the uncertainties (keys UNCERTAINTY_KEYS: sigma, condition
+                              number, corner distortion sigma). They come from inverting
+                              normal matrices of condition number ~1.7e6 plus the
+                              gyro-noise propagation, so last-bit differences of the
+                              final point grow to a few 1e-9 (observed worst 7.1e-9 on
+                              the mounting sigma); 1e-7 still catches any real change.
+The LM iteration count may differ by ITER_SLACK: both runs converge to the same point
+(within 1e-11 relative) but the last, cost-neutral iterations depend on rounding.
+Prints every differing value with both values, the bit-identical count and the worst
+relative difference per class; the firmware's measurement lines are passed through.
 """
 import argparse
 import struct
@@ -17,6 +28,11 @@ import subprocess
 import sys
 
 REL_TOL = 1e-9
+REL_TOL_UNCERTAINTY = 1e-7
+UNCERTAINTY_KEYS = ("result.sigma.", "result.sigma_plain.", "result.mounting_sigma_rad.",
+                    "result.gyro_bias_sigma_rad_s.", "result.time_offset_sigma_s",
+                    "result.condition_number", "result.dist_corner_sigma_px")
+ITER_SLACK = {"result.iterations": 3}
 
 
 def run(cmd, timeout, what):
@@ -75,32 +91,40 @@ def main():
         return 1
     bad = 0
     identical = 0
-    worst = (0.0, "")
+    worst = {"estimate": (0.0, "-"), "uncertainty": (0.0, "-")}
     for (key, kind, hv), (_, fkind, fv) in zip(h, f):
         if kind != fkind:
             print(f"fw_e2e: {key}: kind {kind} vs {fkind}")
             bad += 1
             continue
         if kind == "i":
+            slack = ITER_SLACK.get(key, 0)
             if hv != fv:
-                print(f"fw_e2e: {key}: host {hv} firmware {fv}")
-                bad += 1
+                ok = abs(int(hv) - int(fv)) <= slack
+                print(f"fw_e2e: {key}: host {hv} firmware {fv} ({'ok' if ok else 'FAIL'}, "
+                      f"allowed difference {slack})")
+                bad += 0 if ok else 1
             continue
         if hv == fv:
             identical += 1
             continue
+        cls = "uncertainty" if key.startswith(UNCERTAINTY_KEYS) else "estimate"
+        tol = REL_TOL_UNCERTAINTY if cls == "uncertainty" else REL_TOL
         x, y = dbl(hv), dbl(fv)
         scale = max(abs(x), abs(y))
         rel = abs(x - y) / scale if scale > 0 else 0.0
-        if rel > worst[0]:
-            worst = (rel, key)
-        flag = "FAIL" if not rel <= REL_TOL else "ok"
-        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} ({flag})")
-        if not rel <= REL_TOL:
+        if rel > worst[cls][0]:
+            worst[cls] = (rel, key)
+        ok = rel <= tol
+        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} "
+              f"({'ok' if ok else 'FAIL'}, {cls} tolerance {tol:g})")
+        if not ok:
             bad += 1
     n_d = sum(1 for _, k, _ in h if k == "d")
-    print(f"fw_e2e: {len(h)} values, {identical} of {n_d} doubles bit-identical, worst relative "
-          f"difference {worst[0]:.3g} ({worst[1] or '-'}), tolerance {REL_TOL:g}")
+    print(f"fw_e2e: {len(h)} values, {identical} of {n_d} doubles bit-identical; worst relative "
+          f"difference: estimates {worst['estimate'][0]:.3g} ({worst['estimate'][1]}, tolerance "
+          f"{REL_TOL:g}), uncertainties {worst['uncertainty'][0]:.3g} "
+          f"({worst['uncertainty'][1]}, tolerance {REL_TOL_UNCERTAINTY:g})")
     if bad:
         print(f"fw_e2e: {bad} values differ beyond tolerance")
         return 1

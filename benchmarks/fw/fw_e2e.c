@@ -7,6 +7,7 @@
 // the host program fw_e2e_host; compare_fw_e2e.py checks that both print the same result
 // (benchmarks/fw/RESULTS.md).
 //
+// Statuses are printed as numbers (status_str.c is not in the firmware library).
 // Output: the result between "FWE2E BEGIN" and "FWE2E END <n>", one `key d <hex> <dec>`
 // line per double (hex = the IEEE-754 bits) or `key i <int>` per integer; then the
 // measurements (`icount ...`, `stack ...`, `ram ...`) and a human summary; "PASS fw_e2e"
@@ -155,7 +156,7 @@ static void stack_end(const char *phase, uint32_t base)
 
 static int fail(const char *what, starcal_status_t st)
 {
-    (void)printf("fw_e2e: %s: %s\n", what, starcal_status_str(st));
+    (void)printf("fw_e2e: %s: status %d\n", what, (int)st);
     return 1;
 }
 
@@ -379,8 +380,7 @@ int main(void)
                                                                   fw_e2e_gyro_w[gi]);
             const uint64_t t1 = now_ticks();
             if (gst != STARCAL_OK) {
-                (void)printf("fw_e2e: gyro sample %lu: %s\n", (unsigned long)gi,
-                             starcal_status_str(gst));
+                (void)printf("fw_e2e: gyro sample %lu: status %d\n", (unsigned long)gi, (int)gst);
             }
             if (starcal_sensor_summary(&g_sensor, &sum) != STARCAL_OK) {
                 return fail("summary", STARCAL_ERR_STATE);
@@ -402,8 +402,7 @@ int main(void)
             sf = stack_begin();
         }
         if (st != STARCAL_OK) {
-            (void)printf("fw_e2e: frame %lu: %s\n", (unsigned long)fw_e2e_frame_id[k],
-                         starcal_status_str(st));
+            (void)printf("fw_e2e: frame %lu: status %d\n", (unsigned long)fw_e2e_frame_id[k], (int)st);
             continue;
         }
         if (info.solved && info.mode == STARCAL_IDENTIFY_MODE_LIS) {
@@ -427,7 +426,7 @@ int main(void)
             starcal_sensor_feed_gyro(&g_sensor, fw_e2e_gyro_t_us[gi], fw_e2e_gyro_w[gi]);
         const uint64_t t1 = now_ticks();
         if (gst != STARCAL_OK) {
-            (void)printf("fw_e2e: gyro sample %lu: %s\n", (unsigned long)gi, starcal_status_str(gst));
+            (void)printf("fw_e2e: gyro sample %lu: status %d\n", (unsigned long)gi, (int)gst);
         }
         if (starcal_sensor_summary(&g_sensor, &sum) != STARCAL_OK) {
             return fail("summary", STARCAL_ERR_STATE);
@@ -481,7 +480,7 @@ int main(void)
         (void)printf("PASS fw_e2e\n");
         return 0;
     }
-    (void)printf("fw_e2e: calibration not accepted (flags 0x%lx, accept: %s)\n",
-                 (unsigned long)g_res.flags, starcal_status_str(accept_st));
+    (void)printf("fw_e2e: calibration not accepted (flags 0x%lx, accept status %d)\n",
+                 (unsigned long)g_res.flags, (int)accept_st);
     return 1;
 }
