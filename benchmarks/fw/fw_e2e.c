@@ -24,6 +24,7 @@
 #include "starcal_math.h"
 #include "starcal_sensor.h"
 #include "starcal_status.h"
+#include "starcal_window.h"
 
 #ifdef SC_FW_E2E_FIRMWARE
 #include "sc_icount.h"
@@ -84,12 +85,13 @@ typedef struct stage {
     uint64_t sum, min, max;
 } stage_t;
 
-enum { ST_LIS, ST_TRACK, ST_GYRO, ST_GYRO_WIN, ST_CLOSE, ST_STEP, ST_ACCEPT, ST_N };
+enum { ST_LIS, ST_TRACK, ST_GYRO, ST_GYRO_WIN, ST_WINADD, ST_CLOSE, ST_STEP, ST_ACCEPT, ST_N };
 static stage_t g_stage[ST_N] = {
     {"feed_spots lost-in-space", 0, 0, UINT64_MAX, 0},
     {"feed_spots tracking", 0, 0, UINT64_MAX, 0},
     {"feed_gyro (no frame enters the window)", 0, 0, UINT64_MAX, 0},
     {"feed_gyro + window add (a waiting frame enters)", 0, 0, UINT64_MAX, 0},
+    {"window add_frame (replay of the window's frames)", 0, 0, UINT64_MAX, 0},
     {"close (window -> solver)", 0, 0, UINT64_MAX, 0},
     {"step (20000 star-image evaluations max)", 0, 0, UINT64_MAX, 0},
     {"result + summary + accept + save", 0, 0, UINT64_MAX, 0},
@@ -153,6 +155,46 @@ static void stack_end(const char *phase, uint32_t base)
     (void)base;
 #endif
 }
+
+#ifdef SC_FW_E2E_FIRMWARE
+/* Measurement only (not part of the pipeline's RAM): the sensor adds each identified
+ * frame to its window inside feed_spots (the gyro is already past the frame), so the add
+ * alone is timed by replaying the window's frames into a second window. */
+static starcal_window_t g_win_replay;
+static void measure_window_add(const starcal_window_config_t *wcfg)
+{
+    static starcal_window_star_t stars[STARCAL_MAX_IDENTIFY_SPOTS];
+    const starcal_window_t *w = starcal_sensor_window(&g_sensor);
+    if (!g_icount || w == NULL || starcal_window_init(&g_win_replay, wcfg) != STARCAL_OK) {
+        return;
+    }
+    const uint32_t nf = starcal_window_n_frames(w);
+    for (uint32_t k = 0; k < nf; ++k) {
+        starcal_window_frame_t f;
+        if (starcal_window_frame(w, k, &f) != STARCAL_OK || f.n_obs > STARCAL_MAX_IDENTIFY_SPOTS) {
+            return;
+        }
+        for (uint32_t i = 0; i < f.n_obs; ++i) {
+            starcal_window_obs_t o;
+            if (starcal_window_obs(w, f.first_obs + i, &o) != STARCAL_OK) {
+                return;
+            }
+            stars[i].u_px = (double)o.u_px;
+            stars[i].v_px = (double)o.v_px;
+            stars[i].star = o.star;
+        }
+        const uint64_t t0 = now_ticks();
+        const starcal_status_t st =
+            starcal_window_add_frame(&g_win_replay, f.t_us, f.q_gk_g0, f.w_g_rad_s, stars, f.n_obs);
+        const uint64_t t1 = now_ticks();
+        if (st != STARCAL_OK) {
+            (void)printf("fw_e2e: window replay frame %lu: status %d\n", (unsigned long)k, (int)st);
+            return;
+        }
+        stage_add(ST_WINADD, t0, t1);
+    }
+}
+#endif
 
 static int fail(const char *what, starcal_status_t st)
 {
@@ -456,6 +498,9 @@ int main(void)
         return fail("solver", st);
     }
 
+#ifdef SC_FW_E2E_FIRMWARE
+    measure_window_add(&cfg.window);
+#endif
     const uint32_t sa = stack_begin();
     t0 = now_ticks();
     const starcal_status_t rst = starcal_sensor_result(&g_sensor, &g_res);
