@@ -72,23 +72,11 @@ def dbl(h):
     return struct.unpack("<d", struct.pack("<Q", int(h, 16)))[0]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--timeout", type=float, default=240)
-    ap.add_argument("--host", required=True)
-    ap.add_argument("--firmware", nargs=argparse.REMAINDER, required=True)
-    a = ap.parse_args()
-    host_out = run([a.host], a.timeout, "host program")
-    fw_out = run(a.firmware, a.timeout, "firmware under QEMU")
-    print("---- firmware output (measurements) ----")
-    for line in fw_out.splitlines():
-        if line.startswith(("icount", "stack", "ram", "solver", "dataset", "frames:", "  ")):
-            print(line)
-    h = block(host_out, "host")
-    f = block(fw_out, "firmware")
+def compare(h, f):
+    """Print the differences of two result blocks; return how many are beyond tolerance."""
     if [k for k, _, _ in h] != [k for k, _, _ in f]:
         print(f"fw_e2e: key lists differ: host {[k for k, _, _ in h]} firmware {[k for k, _, _ in f]}")
-        return 1
+        return 1 + len(h)
     bad = 0
     identical = 0
     worst = {"estimate": (0.0, "-"), "uncertainty": (0.0, "-")}
@@ -125,6 +113,63 @@ def main():
           f"difference: estimates {worst['estimate'][0]:.3g} ({worst['estimate'][1]}, tolerance "
           f"{REL_TOL:g}), uncertainties {worst['uncertainty'][0]:.3g} "
           f"({worst['uncertainty'][1]}, tolerance {REL_TOL_UNCERTAINTY:g})")
+    return bad
+
+
+def selftest():
+    """The comparison must fail on a changed integer, a double beyond its tolerance and a
+    different key list, and pass within tolerance."""
+    base = [("result.f_mm", "d", "403999e0e3e793e4"), ("result.sigma.0", "d", "3fe5f39a422ee89e"),
+            ("result.flags", "i", "0"), ("result.iterations", "i", "29")]
+
+    def with_value(key, value):
+        return [(k, t, value if k == key else v) for k, t, v in base]
+
+    def scaled(h, factor):
+        x = dbl(h) * factor
+        return "%016x" % struct.unpack("<Q", struct.pack("<d", x))[0]
+
+    cases = [
+        ("identical", base, 0),
+        ("f within 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 0),
+        ("f off by 2e-9", with_value("result.f_mm", scaled(base[0][2], 1 + 2e-9)), 1),
+        ("sigma off by 5e-8", with_value("result.sigma.0", scaled(base[1][2], 1 + 5e-8)), 0),
+        ("sigma off by 2e-7", with_value("result.sigma.0", scaled(base[1][2], 1 + 2e-7)), 1),
+        ("flags changed", with_value("result.flags", "1"), 1),
+        ("iterations +3", with_value("result.iterations", "32"), 0),
+        ("iterations +4", with_value("result.iterations", "33"), 1),
+        ("key missing", base[:-1], 1),
+    ]
+    failed = 0
+    for name, other, want_bad in cases:
+        got_bad = compare(base, other)
+        if (got_bad > 0) != (want_bad > 0):
+            print(f"selftest: {name}: compare gave {got_bad} differences, wanted {want_bad}")
+            failed += 1
+    print("selftest: " + ("FAILED" if failed else "PASS compare_fw_e2e"))
+    return 1 if failed else 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--timeout", type=float, default=240)
+    ap.add_argument("--selftest", action="store_true", help="check the comparison itself")
+    ap.add_argument("--host")
+    ap.add_argument("--firmware", nargs=argparse.REMAINDER)
+    a = ap.parse_args()
+    if a.selftest:
+        return selftest()
+    if not a.host or not a.firmware:
+        ap.error("--host and --firmware are required")
+    host_out = run([a.host], a.timeout, "host program")
+    fw_out = run(a.firmware, a.timeout, "firmware under QEMU")
+    print("---- firmware output (measurements) ----")
+    for line in fw_out.splitlines():
+        if line.startswith(("icount", "stack", "ram", "solver", "dataset", "frames:", "  ")):
+            print(line)
+    h = block(host_out, "host")
+    f = block(fw_out, "firmware")
+    bad = compare(h, f)
     if bad:
         print(f"fw_e2e: {bad} values differ beyond tolerance")
         return 1

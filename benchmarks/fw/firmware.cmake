@@ -26,4 +26,8 @@ if(STARCAL_CATALOG_BLOB)
     PASS_REGULAR_EXPRESSION "fw_e2e: host and firmware agree"
     FAIL_REGULAR_EXPRESSION "${STARCAL_FW_FAIL_REGEX}"
     LABELS "firmware;e2e;qemu;sensor")
+  if(STARCAL_QEMU_MACHINE STREQUAL "mps2-an386")
+    # Cortex-M4F: double precision in software, several times the M7's ~40 s.
+    set_tests_properties(fw_e2e_host_equal PROPERTIES LABELS "firmware;e2e;qemu;sensor;long")
+  endif()
 endif()

@@ -14,3 +14,10 @@ if(TARGET starcal_catalog_default_blob)
   set_tests_properties(fw_e2e_host PROPERTIES PASS_REGULAR_EXPRESSION "(^|\n)PASS fw_e2e"
     TIMEOUT 60 LABELS "e2e;sensor")
 endif()
+# The host/firmware comparison itself: it must fail on a changed integer, a value beyond
+# its tolerance or a missing key, and pass within tolerance.
+find_program(STARCAL_PYTHON3 python3 REQUIRED)
+add_test(NAME fw_e2e_compare_selftest
+  COMMAND ${STARCAL_PYTHON3} ${CMAKE_CURRENT_LIST_DIR}/compare_fw_e2e.py --selftest)
+set_tests_properties(fw_e2e_compare_selftest PROPERTIES
+  PASS_REGULAR_EXPRESSION "selftest: PASS" TIMEOUT 30 LABELS "e2e")
