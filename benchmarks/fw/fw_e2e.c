@@ -327,19 +327,21 @@ static void print_icount(void)
         (void)printf("icount: not under -icount shift=7, no instruction counts\n");
         return;
     }
+    // newlib-nano's printf has no %llu and unsigned long is 32 bits here: counts go
+    // through double, exact below 2^53.
     for (int k = 0; k < ST_N; ++k) {
         const stage_t *s = &g_stage[k];
         if (s->n == 0u) {
             continue;
         }
-        (void)printf("icount %s: calls %lu mean %lu min %lu max %lu total %lu instructions\n",
-                     s->name, (unsigned long)s->n, (unsigned long)(s->sum / s->n),
-                     (unsigned long)s->min, (unsigned long)s->max, (unsigned long)s->sum);
+        (void)printf("icount %s: calls %lu mean %.0f min %.0f max %.0f total %.0f instructions\n",
+                     s->name, (unsigned long)s->n, (double)(s->sum / s->n), (double)s->min,
+                     (double)s->max, (double)s->sum);
     }
     const uint64_t solve = g_stage[ST_CLOSE].sum + g_stage[ST_STEP].sum;
-    (void)printf("icount calibration solve (close + all steps): %lu instructions = %.3f s at "
+    (void)printf("icount calibration solve (close + all steps): %.0f instructions = %.3f s at "
                  "400 MHz and 1 instruction/cycle\n",
-                 (unsigned long)solve, (double)solve / 4e8);
+                 (double)solve, (double)solve / 4e8);
 #else
     (void)g_stage;  // host: no instruction counts
 #endif
