@@ -8,6 +8,9 @@
 //   test_identify_e2e sim NAME FRAMES SEED MIN_RATE (--preset P | --scenario FILE)
 //       a set from `starcal simulate`: zero wrong solutions and a correct rate of at least
 //       MIN_RATE over the identifiable frames.
+//   test_identify_e2e regress NAME DATASET
+//       one stored dataset (a frame cut out of a long run that once went wrong): no wrong
+//       solution.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -78,6 +81,22 @@ int run_sim(const std::vector<std::string> &a)
     return failures == 0 ? 0 : 1;
 }
 
+// A frame that once produced a wrong solution, cut out of its 10,000-frame set (same
+// sensor.json and truth; lost in space treats every frame on its own, so the cut frame is
+// solved exactly as in the whole set).
+int run_regress(const std::string &name, const std::string &dataset)
+{
+    const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
+    const std::string o = std::string(STARCAL_TEST_OUT) + "/" + name;
+    check(run_cli(dataset, o, "") == 0, name + ": starcal identify exits 0");
+    const auto sc = idscore::score(dataset, o, cat, MIN_TRUE_SPOTS);
+    print(name.c_str(), sc);
+    check(sc.frames == 1, name + ": the dataset holds one frame");
+    check(sc.wrong == 0, name + ": no wrong solution");
+    std::printf("%s\n", failures == 0 ? "ALL PASS" : "SOME FAILED");
+    return failures == 0 ? 0 : 1;
+}
+
 int run_samples()
 {
     const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
@@ -133,6 +152,7 @@ int main(int argc, char **argv)
     const std::vector<std::string> a(argv + 1, argv + argc);
     if (a.size() == 1 && a[0] == "samples") return run_samples();
     if (a.size() == 7 && a[0] == "sim") return run_sim({a.begin() + 1, a.end()});
+    if (a.size() == 3 && a[0] == "regress") return run_regress(a[1], a[2]);
     if (a.size() == 3 && a[0] == "score") {
         // Score an existing identify output (benchmarks): no pass/fail, the counts only.
         const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
@@ -140,6 +160,6 @@ int main(int argc, char **argv)
         return 0;
     }
     std::fprintf(stderr, "usage: test_identify_e2e samples | score DATASET OUT | sim NAME FRAMES "
-                         "SEED MIN_RATE (--preset P | --scenario FILE)\n");
+                         "SEED MIN_RATE (--preset P | --scenario FILE) | regress NAME DATASET\n");
     return 2;
 }

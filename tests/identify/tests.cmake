@@ -35,6 +35,12 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
   add_test(NAME test_identify_hard COMMAND test_identify_e2e sim hard150 150 11 0.98
     --scenario ${_id_hard})
   set_tests_properties(test_identify_hard PROPERTIES LABELS "host;identify" TIMEOUT 300)
+  # hard10k frame 4071 (seed 2): 7 true stars and 5 false spots, once solved with a false
+  # spot near the corner absorbed by the distortion terms of the local fit.
+  add_test(NAME test_identify_regress_f4071 COMMAND test_identify_e2e regress f4071
+    ${CMAKE_CURRENT_LIST_DIR}/data/hard10k_f4071)
+  set_tests_properties(test_identify_regress_f4071 PROPERTIES LABELS "host;identify"
+    TIMEOUT 60)
   # The issue's 10,000 frames: the lis preset, and the worst disturbances.
   add_test(NAME test_identify_lis10k COMMAND test_identify_e2e sim lis10k 10000 1 0.995
     --preset lis)
@@ -42,7 +48,8 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
     --scenario ${_id_hard})
   set_tests_properties(test_identify_lis10k test_identify_hard10k PROPERTIES
     LABELS "host;identify;long" TIMEOUT 3600)
-  foreach(_t test_identify_samples test_identify_hard test_identify_lis10k test_identify_hard10k)
+  foreach(_t test_identify_samples test_identify_hard test_identify_regress_f4071
+      test_identify_lis10k test_identify_hard10k)
     if(TEST ${_t})
       set_tests_properties(${_t} PROPERTIES PASS_REGULAR_EXPRESSION "ALL PASS")
     endif()
