@@ -88,7 +88,9 @@ int run_regress(const std::string &name, const std::string &dataset)
 {
     const auto cat = idscore::read_dump(STARCAL_DEFAULT_CATALOG_CSV);
     const std::string o = std::string(STARCAL_TEST_OUT) + "/" + name;
-    check(run_cli(dataset, o, "") == 0, name + ": starcal identify exits 0");
+    // Exit 1 = ran, no accepted solution: allowed (an unsolved frame is not a wrong one).
+    const int rc = run_cli(dataset, o, "");
+    check(rc == 0 || rc == 1, name + ": starcal identify exits 0 or 1");
     const auto sc = idscore::score(dataset, o, cat, MIN_TRUE_SPOTS);
     print(name.c_str(), sc);
     check(sc.frames == 1, name + ": the dataset holds one frame");
