@@ -167,7 +167,7 @@ static void camera_from_slots(const starcal_calib_t *c, const double *s, starcal
 
 static int obs_rejected(const starcal_calib_t *c, uint32_t i)
 {
-    if ((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) {
+    if (((unsigned)c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) {
         return 1;
     }
     if (c->phase == PH_INIT) {
@@ -702,7 +702,7 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
     uint32_t *idx = w->idx;
     uint32_t n = 0;
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs && n < IAICM_MAX_STARS; ++i) {
-        if (!((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u)) {
+        if (!(((unsigned)c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u)) {
             idx[n++] = i;
         }
     }
@@ -808,7 +808,8 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
 {
     starcal_calib_t *c = (starcal_calib_t *)user;
     out->rows = 0;
-    if (c->cfg.method != STARCAL_CALIB_IAICM && ((c->prescreen_bad[b >> 3] >> (b & 7u)) & 1u)) {
+    if (c->cfg.method != STARCAL_CALIB_IAICM &&
+        (((unsigned)c->prescreen_bad[b >> 3] >> (b & 7u)) & 1u)) {
         return STARCAL_OK;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
@@ -1288,10 +1289,10 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
                 }
                 const starcal_calib_obs_t *o = &c->data.obs[i];
                 double u[3];
-                double s[3];
-                double uv[2];
                 double e = 1e300;
                 if (star_dir(c, o->star, u) == STARCAL_OK) {
+                    double s[3];
+                    double uv[2];
                     starcal_m3_mulv(CM3(r3), u, s);
                     if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
                         STARCAL_OK) {
