@@ -438,7 +438,6 @@ static void end_run(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, ui
         g->x_min = (uint16_t)x0;
         g->x_max = (uint16_t)x1;
         g->y_min = (uint16_t)y;
-        g->y_max = (uint16_t)y;
     } else {
         g = &ctx->regions[label];
     }
@@ -1293,7 +1292,10 @@ static int split_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp,
     if (n < 2u) {
         return 0;
     }
-    const uint32_t ns = (uint32_t)n - 1u < MAX_SPLIT ? (uint32_t)n - 1u : MAX_SPLIT;
+    uint32_t ns = (uint32_t)n - 1u;
+    if (ns > MAX_SPLIT) {
+        ns = MAX_SPLIT;
+    }
     uint32_t kn = 0u;
     uint32_t n_children = 0u;
     int32_t dn = 0x7FFFFFFF;
@@ -1437,7 +1439,6 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
             sp->spot.v_px = y;
             sp->sigma_px = (float)s;
             sp->method = (uint8_t)STARCAL_CENTROID_WINDOWED;
-            done = 1;
         } else {
             sp->spot.flags |= STARCAL_SPOT_FALLBACK;
         }

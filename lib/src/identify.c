@@ -928,6 +928,9 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     if (fabs(tp) * (1.0 - 2.0 * ctx->eps_rel) < 2.0 * tp_err) {
         return -1;
     }
+    // The callback writes n1 and n2 through its out-argument; cppcheck's value flow does not
+    // follow that and keeps the initial 0, hence the knownConditionTrueFalse suppressions on
+    // the loops over n1 and n2 below (a false positive).
     size_t n1 = 0;
     size_t n2 = 0;
     *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pa), hi_of(ctx, t_pa), ctx->pairs_ij,
@@ -952,6 +955,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     n2 = (n2 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n2;
     // Join links: star x -> partners z with |x z| in the P-B window.
     uint32_t links = 0;
+    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
     for (size_t i = 0; i < n2; ++i) {
         const uint16_t ab[2] = {ctx->pairs_ik[i].a, ctx->pairs_ik[i].b};
         if (ab[0] >= ctx->sky.n_stars || ab[1] >= ctx->sky.n_stars) {
@@ -970,6 +974,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     const uint32_t cap = ctx->cfg.max_candidates_per_triangle;
     int nc = 0;
     int overflow = 0;
+    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
     for (size_t i = 0; i < n1 && !overflow && *st == STARCAL_OK; ++i) {
         for (int o = 0; o < 2 && !overflow; ++o) {
             const uint16_t x = o ? ctx->pairs_ij[i].b : ctx->pairs_ij[i].a;
@@ -1020,6 +1025,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
         }
     }
     // Reset the heads that were touched.
+    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
     for (size_t i = 0; i < n2; ++i) {
         if (ctx->pairs_ik[i].a < ctx->sky.n_stars) {
             ctx->head[ctx->pairs_ik[i].a] = NONE16;

@@ -665,7 +665,7 @@ static void finalize(starcal_lm_t *lm)
     }
     double *evecs = lm->evecs;
     res->condition_number = LM_SINGULAR_COND;
-    res->weakest_param = idx[0];
+    res->weakest_param = (nf > 0u) ? idx[0] : 0u; // init rejects all-fixed problems
     // A Jacobi run that hits its sweep bound still returns its best estimate, which is
     // good enough for a condition number.
     const starcal_status_t est = starcal_mat_sym_eig(nf, sc, lm->evals, evecs);

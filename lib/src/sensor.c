@@ -303,6 +303,9 @@ starcal_status_t starcal_sensor_feed_spots(starcal_sensor_t *s, int64_t t_us,
             } else {
                 const uint32_t k = s->n_pending;
                 uint32_t m = 0u;
+                // cppcheck carries n == 0 from the entry check (spots == NULL && n > 0) into
+                // this path, where n_id = min(n, capacity) can be > 0 (a false positive).
+                // cppcheck-suppress knownConditionTrueFalse ; n == 0 only if spots == NULL
                 for (size_t i = 0; i < n_id; ++i) {
                     if (r->star_of_spot[i] != STARCAL_IDENTIFY_NONE) {
                         s->pending_stars[k][m].u_px = spots[i].u_px;
