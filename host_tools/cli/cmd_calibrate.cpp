@@ -42,7 +42,9 @@ const char *kHelp =
     "options:\n"
     "  --out DIR               output folder (created with its parents): report.json,\n"
     "                          sensor_calibrated.json, plots\n"
-    "  --method M              acfcm (default), acfcm-plain, iaicm, lab, ba\n"
+    "  --method M              acfcm (default), acfcm-plain, iaicm, lab, ba; acfcm is the\n"
+    "                          gyro-noise-aware MAP mode when the ARW and bias sigma are\n"
+    "                          stated (> 0), else plain ACFCM (flag gyro_noise_unstated)\n"
     "  --mounting MODE         fixed | estimate (default) | prior=ARCSEC (ACFCM only)\n"
     "  --catalog FILE          catalogue blob (default: the one built for DATASET's sensor)\n"
     "  --arw DEG_RTH           override sensor.json gyro.arw_deg_rth\n"
@@ -319,6 +321,9 @@ Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t
     cc.gyro_arw_rad_rts = arw_rad_rts;
     cc.gyro_bias_sigma_rad_s = bias_sig_rad_s;
     cc.estimate_bias = a.estimate_bias ? 1u : 0u;
+    // --method acfcm: gyro-noise-aware MAP mode whenever the gyro noise is stated
+    // (sensor.json gyro.arw_deg_rth and gyro.bias_deg_h, or --arw/--bias-sigma).
+    if (a.method == "acfcm" && arw_rad_rts > 0.0 && bias_sig_rad_s > 0.0) cc.gyro_map = 1u;
     st = starcal_sensor_start(s.get(), &cc);
     if (st != STARCAL_OK)
         throw std::runtime_error(std::string("start: ") + starcal_status_str(st));
@@ -566,6 +571,15 @@ starcal_report::CalibReport make_report(const Args &a, const Run &run, const sta
             rep.flags.push_back(name);
         }
         if (bit & STARCAL_CALIB_GATING_FLAGS) rep.reasons.push_back(starcal_calib_flag_reason(bit));
+    }
+    if (r.gyro_map) {
+        rep.has_gyro_consistency = true;
+        rep.residual_chi2_dof = r.residual_chi2_dof;
+        rep.increment_chi2_dof = r.increment_chi2_dof;
+        rep.gyro_noise_mismatch = r.gyro_noise_mismatch != 0;
+        if (r.gyro_noise_mismatch) rep.flags.push_back("gyro_noise_mismatch");
+    } else if (a.method == "acfcm") {
+        rep.flags.push_back("gyro_noise_unstated:plain_acfcm");
     }
     if (run.sum.gyro_breaks > 0 || run.sum.close_reason == STARCAL_WINDOW_CLOSED_GYRO_GAP)
         rep.flags.push_back("gyro_gap");

@@ -47,6 +47,11 @@ void write_report(const std::string &path, const CalibReport &r)
     j["iterations"] = r.iterations;
     j["accepted"] = r.accepted;
     j["flags"] = r.flags;
+    if (r.has_gyro_consistency) {
+        j["gyro_consistency"] = {{"residual_chi2_dof", r.residual_chi2_dof},
+                                 {"increment_chi2_dof", r.increment_chi2_dof},
+                                 {"noise_mismatch", r.gyro_noise_mismatch}};
+    }
     j["reasons"] = r.reasons;
     j["correlation"] = {{"names", r.correlation_names}, {"matrix", r.correlation}};
     j["condition_number"] = r.condition_number;

@@ -38,6 +38,11 @@ struct CalibReport {
     std::array<double, 2> initial_residual_rms_px{0, 0};
     std::array<double, 3> mounting_euler_deg{0, 0, 0};
     double sigma_scale = 1.0;  // sigma-hat: residual-based scale of the covariance
+    // Gyro-noise-aware ACF (issue #11): written as "gyro_consistency" when set.
+    bool has_gyro_consistency = false;
+    double residual_chi2_dof = 0;
+    double increment_chi2_dof = 0;
+    bool gyro_noise_mismatch = false;
 };
 
 // Writes with %.17g-exact doubles; throws std::runtime_error on I/O failure.

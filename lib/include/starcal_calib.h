@@ -68,6 +68,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "starcal_acfn.h"
 #include "starcal_camera.h"
 #include "starcal_config.h"
 #include "starcal_lm.h"
@@ -198,6 +199,14 @@ typedef struct starcal_calib_config {
     double time_offset_s;                   /**< initial/fixed time offset [s]; default 0 */
     double time_offset_sigma_s;             /**< its prior σ (0 = none); default 0 */
     uint8_t gyro_cov;                       /**< ACFCM: add gyro noise to σ; default 1 */
+    uint8_t gyro_map;                       /**< ACFCM: gyro-noise-aware MAP mode (issue #11,
+                                                 starcal_acfn.h): per-frame corrections under
+                                                 the ARW prior, bias estimated with its prior;
+                                                 needs gyro_arw_rad_rts > 0 and
+                                                 gyro_bias_sigma_rad_s > 0; default 0 */
+    double gyro_mismatch_ratio;             /**< gyro_map: gyro_noise_mismatch when the
+                                                 increment χ²/dof is above this or below its
+                                                 inverse, > 1; default 4 */
     starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
     /* gates */
     double residual_factor;                 /**< default 2.0 */
@@ -248,6 +257,11 @@ typedef struct starcal_calib_result_s {
     uint8_t est_slot[STARCAL_MAX_LM_PARAMS];     /**< slot of each estimated parameter */
     double correlation[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /**< in est_slot order */
     double dist_corner_sigma_px;        /**< 1σ distortion displacement at the worst corner */
+    uint8_t gyro_map;                   /**< 1: solved in the gyro-noise-aware MAP mode */
+    uint8_t gyro_noise_mismatch;        /**< gyro_map, non-gating: increment χ²/dof outside
+                                             [1/r, r], r = gyro_mismatch_ratio */
+    double residual_chi2_dof;           /**< gyro_map: Σ|r|²/(rows − free parameters) */
+    double increment_chi2_dof;          /**< gyro_map: Σ|δ_k − δ_{k−1}|²/q_k / (3 links) */
 } starcal_calib_result_t;
 
 /** Stars per frame used by IAICM (2n-3 angles fit one LM block). */
@@ -310,6 +324,9 @@ typedef struct starcal_calib {
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;
+    starcal_acfn_t acfn;          /* gyro-noise-aware MAP solver (cfg.gyro_map) */
+    const double *map_d;          /* δ_k to add to the gyro error while evaluating, or NULL */
+    double map_dcache[3];         /* δ the frame cache was built with */
     starcal_calib_result_t res;
 } starcal_calib_t;
 

@@ -19,7 +19,7 @@
 #define BLOB_VERSION 1u
 
 enum { ST_IDLE = 1, ST_RUNNING = 2, ST_DONE = 3 };
-enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3 };
+enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3, PH_MAP = 4 };
 
 #define K_PI 3.14159265358979323846
 #define DEG (K_PI / 180.0)
@@ -53,6 +53,8 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
     cfg->cond_max = 1e14;
     cfg->min_rotation_rad = 10.0 * DEG;
     cfg->prescreen_px = 20.0;
+    cfg->gyro_map = 0;
+    cfg->gyro_mismatch_ratio = 4.0;
 }
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -340,6 +342,15 @@ static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, f
     }
     starcal_m3_mul(CM3(cr), CM3(ad), f->arel);
     starcal_m3_mulv(CM3(f->arel), p->bias, f->ev);
+    if (c->cfg.gyro_map) {
+        // Gyro-noise-aware mode: per-frame correction δ_k in G_r (starcal_acfn.h).
+        const double *d = (c->map_d != NULL) ? c->map_d : starcal_acfn_delta(&c->acfn, k);
+        if (d != NULL) {
+            f->ev[0] += d[0];
+            f->ev[1] += d[1];
+            f->ev[2] += d[2];
+        }
+    }
     m3_exp(f->ev, f->ee);
     double jle[3][3];
     so3_jl(f->ev, jle);
@@ -936,6 +947,11 @@ static int cfg_ok(const starcal_calib_config_t *g)
     if (g->mounting_mode == STARCAL_CALIB_MOUNT_PRIOR && !(g->mounting_prior_sigma_rad > 0.0)) {
         return 0;
     }
+    if (g->gyro_map && (g->method != STARCAL_CALIB_ACFCM || !(g->gyro_arw_rad_rts > 0.0) ||
+                        !(g->gyro_bias_sigma_rad_s > 0.0) || !(g->gyro_mismatch_ratio > 1.0) ||
+                        !isfinite(g->gyro_mismatch_ratio) || !isfinite(g->gyro_arw_rad_rts))) {
+        return 0;
+    }
     if (g->estimate_bias && !(g->gyro_bias_sigma_rad_s > 0.0)) {
         return 0;
     }
@@ -1161,6 +1177,10 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
         return STARCAL_ERR_RANGE;
     }
     c->cfg = *cfg;
+    if (c->cfg.gyro_map) {
+        c->cfg.estimate_bias = 1; // the MAP mode always carries the bias with its prior
+    }
+    c->map_d = NULL;
     c->data = *data;
     c->data.n_segments = nseg;
     c->init_model = cfg->use_initial ? cfg->initial : c->installed;
@@ -1510,6 +1530,76 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
 
 /* ---- result ------------------------------------------------------------------------ */
 
+/* ---- gyro-noise-aware MAP mode (issue #11; solver in acfn.c) ------------------------ */
+
+static starcal_status_t map_frame(void *user, uint32_t k, starcal_acfn_frame_t *out)
+{
+    const starcal_calib_t *c = (const starcal_calib_t *)user;
+    const starcal_calib_frame_t *fr = &c->data.frames[k];
+    out->first_obs = fr->first_obs;
+    out->n_obs = fr->n_obs;
+    out->anchor = (c->seg_ref[fr->segment] == k) ? 1u : 0u;
+    out->linked = 0;
+    out->q = 0.0;
+    if (k > 0 && c->data.frames[k - 1u].segment == fr->segment) {
+        // Random-walk variance per axis over the interval: q_k = ARW² Δt_k.
+        const double dt = (double)(fr->t_us - c->data.frames[k - 1u].t_us) * 1e-6;
+        out->linked = 1;
+        out->q = c->cfg.gyro_arw_rad_rts * c->cfg.gyro_arw_rad_rts * dt;
+    }
+    return STARCAL_OK;
+}
+
+static starcal_status_t map_eval(void *user, uint32_t i, uint32_t k, const double *x,
+                                 const double delta[3], int want_j, double r[2],
+                                 double jx[2][STARCAL_LM_NMAX], double jd[2][3])
+{
+    starcal_calib_t *c = (starcal_calib_t *)user;
+    (void)k;
+    if (((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) || starcal_lm_block_rejected(&c->lm, i)) {
+        return 1;
+    }
+    prep_t *pc = (prep_t *)(void *)c->prep_store;
+    if (c->prep_gen == 0 || memcmp(c->prep_x, x, sizeof(double) * c->n_lm) != 0) {
+        prepare(c, x, pc);
+        memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
+        c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+    }
+    fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
+    if (memcmp(c->map_dcache, delta, sizeof c->map_dcache) != 0) {
+        fc->gen = 0;
+        memcpy(c->map_dcache, delta, sizeof c->map_dcache);
+    }
+    c->map_d = delta;
+    double js[2][STARCAL_CALIB_NSLOTS];
+    double je[2][3];
+    const starcal_status_t st = acfcm_obs(c, pc, c->prep_gen, fc, i, r, want_j ? js : NULL, je);
+    c->map_d = NULL;
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (want_j) {
+        // ∂r/∂δ = ∂r/∂e J_l(e), e = A b + δ (left Jacobian of SO(3)).
+        double jl[3][3];
+        so3_jl(fc->ev, jl);
+        for (int a = 0; a < 2; ++a) {
+            for (uint32_t q = 0; q < c->n_lm; ++q) {
+                jx[a][q] = js[a][c->lm_to_slot[q]];
+            }
+            for (int b = 0; b < 3; ++b) {
+                jd[a][b] = je[a][0] * jl[0][b] + je[a][1] * jl[1][b] + je[a][2] * jl[2][b];
+            }
+        }
+    }
+    return STARCAL_OK;
+}
+
+// The solve whose result the post phase and the result use.
+static const starcal_lm_result_t *solve_result(const starcal_calib_t *c)
+{
+    return c->cfg.gyro_map ? starcal_acfn_result(&c->acfn) : starcal_lm_result(&c->lm);
+}
+
 static double slot_cov(const starcal_calib_t *c, const double cov[STARCAL_LM_NMAX][STARCAL_LM_NMAX],
                        uint32_t sa, uint32_t sb)
 {
@@ -1614,7 +1704,8 @@ static void rotation_extent(const starcal_calib_t *c, double ext[3])
 static void build_result(starcal_calib_t *c)
 {
     starcal_calib_result_t *r = &c->res;
-    const starcal_lm_result_t *lr = starcal_lm_result(&c->lm);
+    const starcal_lm_result_t *lr = solve_result(c);
+    const starcal_lm_result_t *lr_plain = starcal_lm_result(&c->lm);
     const starcal_calib_config_t *g = &c->cfg;
     r->method = g->method;
     r->mounting_mode = (g->method == STARCAL_CALIB_ACFCM || g->method == STARCAL_CALIB_LAB)
@@ -1653,7 +1744,20 @@ static void build_result(starcal_calib_t *c)
     const uint32_t n = c->n_lm;
     memcpy(s_cov, lr->cov, sizeof c->scr_cov);
     r->gyro_cov_included = 0;
-    if (g->method == STARCAL_CALIB_ACFCM && g->gyro_cov) {
+    if (g->gyro_map) {
+        // The MAP covariance is marginal over the corrections: gyro noise included.
+        r->gyro_cov_included = 1;
+        r->gyro_map = 1;
+        const starcal_acfn_stats_t *gs = starcal_acfn_stats(&c->acfn);
+        if (gs != NULL) {
+            r->residual_chi2_dof = gs->residual_chi2_dof;
+            r->increment_chi2_dof = gs->increment_chi2_dof;
+            r->gyro_noise_mismatch = (gs->links > 0 && (gs->increment_chi2_dof > g->gyro_mismatch_ratio ||
+                                                        gs->increment_chi2_dof < 1.0 / g->gyro_mismatch_ratio))
+                                         ? 1u
+                                         : 0u;
+        }
+    } else if (g->method == STARCAL_CALIB_ACFCM && g->gyro_cov) {
         const double bs2 = g->estimate_bias ? 0.0 : g->gyro_bias_sigma_rad_s * g->gyro_bias_sigma_rad_s;
         double *mm = c->mwork;
         for (uint32_t a = 0; a < n; ++a) {
@@ -1744,9 +1848,9 @@ static void build_result(starcal_calib_t *c)
         r->stars_used = (uint32_t)(npost + 0.5);
     }
     r->frames_used = (uint32_t)(c->post[POST_FRAMES] + 0.5);
-    r->iterations = lr->iterations;
+    r->iterations = lr->iterations + ((g->gyro_map && lr_plain != NULL) ? lr_plain->iterations : 0u);
     r->outliers_rejected =
-        lr->blocks_rejected + c->n_prescreen_bad + (uint32_t)(c->post[POST_UNUSABLE] + 0.5);
+        ((lr_plain != NULL) ? lr_plain->blocks_rejected : 0u) + c->n_prescreen_bad + (uint32_t)(c->post[POST_UNUSABLE] + 0.5);
     r->condition_number = lr->condition_number;
     r->n_est = n;
     for (uint32_t a = 0; a < n; ++a) {
@@ -1880,6 +1984,21 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
             c->state = ST_IDLE;
             return st;
         }
+        if (c->cfg.gyro_map) {
+            // MAP refinement from the plain solution, with its rejected star images.
+            starcal_lm_problem_t mp = c->lm.prob;
+            const starcal_lm_result_t *pl = starcal_lm_result(&c->lm);
+            for (uint32_t q = 0; q < mp.n_params; ++q) {
+                mp.param[q].x0 = pl->x[q];
+            }
+            const starcal_status_t ms = starcal_acfn_init(&c->acfn, NULL, &mp, c->data.n_frames);
+            if (ms != STARCAL_OK) {
+                c->state = ST_IDLE;
+                return ms;
+            }
+            c->phase = PH_MAP;
+            return STARCAL_IN_PROGRESS;
+        }
         c->phase = PH_POST;
         c->cursor = 0;
         memset(c->post, 0, sizeof c->post);
@@ -1891,8 +2010,30 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
         c->gyro_sdt = 0.0;
         return STARCAL_IN_PROGRESS;
     }
+    if (c->phase == PH_MAP) {
+        const starcal_status_t st = starcal_acfn_step(&c->acfn, map_frame, map_eval, c, budget);
+        if (st == STARCAL_IN_PROGRESS) {
+            return st;
+        }
+        if (st < 0 && starcal_acfn_result(&c->acfn) == NULL) {
+            c->state = ST_IDLE;
+            return st;
+        }
+        c->phase = PH_POST;
+        c->cursor = 0;
+        memset(c->post, 0, sizeof c->post);
+        memset(c->gyro_p, 0, sizeof c->gyro_p);
+        memset(c->gyro_q, 0, sizeof c->gyro_q);
+        memset(c->gyro_r, 0, sizeof c->gyro_r);
+        memset(c->gyro_d, 0, sizeof c->gyro_d);
+        memset(c->mwork, 0, sizeof c->mwork);
+        c->gyro_sdt = 0.0;
+        c->prep_gen = 0;
+        ((fcache_t *)(void *)c->fcache_store)->gen = 0;
+        return STARCAL_IN_PROGRESS;
+    }
     // PH_POST
-    const starcal_lm_result_t *lr = starcal_lm_result(&c->lm);
+    const starcal_lm_result_t *lr = solve_result(c);
     prep_t p;
     prepare(c, lr->x, &p);
     while (c->cursor < c->data.n_frames && budget > 0) {
