@@ -205,8 +205,7 @@ typedef struct starcal_calib_config {
                                                  needs gyro_arw_rad_rts > 0 and
                                                  gyro_bias_sigma_rad_s > 0; default 0 */
     double gyro_mismatch_ratio;             /**< gyro_map: gyro_noise_mismatch when the
-                                                 increment χ²/dof is above this or below its
-                                                 inverse, > 1; default 4 */
+                                                 increment χ²/dof is above this, > 1; default 4 */
     starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
     /* gates */
     double residual_factor;                 /**< default 2.0 */
@@ -258,8 +257,8 @@ typedef struct starcal_calib_result_s {
     double correlation[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /**< in est_slot order */
     double dist_corner_sigma_px;        /**< 1σ distortion displacement at the worst corner */
     uint8_t gyro_map;                   /**< 1: solved in the gyro-noise-aware MAP mode */
-    uint8_t gyro_noise_mismatch;        /**< gyro_map, non-gating: increment χ²/dof outside
-                                             [1/r, r], r = gyro_mismatch_ratio */
+    uint8_t gyro_noise_mismatch;        /**< gyro_map, non-gating: increment χ²/dof above
+                                             gyro_mismatch_ratio (stated ARW too small) */
     double residual_chi2_dof;           /**< gyro_map: Σ|r|²/(rows − free parameters) */
     double increment_chi2_dof;          /**< gyro_map: Σ|δ_k − δ_{k−1}|²/q_k / (3 links) */
 } starcal_calib_result_t;

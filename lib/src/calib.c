@@ -1752,10 +1752,10 @@ static void build_result(starcal_calib_t *c)
         if (gs != NULL) {
             r->residual_chi2_dof = gs->residual_chi2_dof;
             r->increment_chi2_dof = gs->increment_chi2_dof;
-            r->gyro_noise_mismatch = (gs->links > 0 && (gs->increment_chi2_dof > g->gyro_mismatch_ratio ||
-                                                        gs->increment_chi2_dof < 1.0 / g->gyro_mismatch_ratio))
-                                         ? 1u
-                                         : 0u;
+            // Only the high side is a test: where the data cannot resolve the increments
+            // the posterior shrinks them, so values far below 1 are normal (docs/methods.md).
+            r->gyro_noise_mismatch =
+                (gs->links > 0 && gs->increment_chi2_dof > g->gyro_mismatch_ratio) ? 1u : 0u;
         }
     } else if (g->method == STARCAL_CALIB_ACFCM && g->gyro_cov) {
         const double bs2 = g->estimate_bias ? 0.0 : g->gyro_bias_sigma_rad_s * g->gyro_bias_sigma_rad_s;
