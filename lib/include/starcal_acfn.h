@@ -95,6 +95,8 @@ typedef struct starcal_acfn_options {
     uint32_t max_iterations; /**< 1..1000; default 50 */
     double step_sigma_tol;   /**< converged when every |Δx_j| < tol · σ_j; default 1e-6 */
     double initial_mu;       /**< initial damping, >= 0; default 1e-8 */
+    double sigma2_fixed;     /**< > 0: use this σ̂² for the covariance (1: the Cramér–Rao
+                                  bound at the stated noise); 0 = residual estimate (default) */
 } starcal_acfn_options_t;
 
 /** Result extras beyond the starcal_lm_result_t shape. */

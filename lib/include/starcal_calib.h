@@ -206,6 +206,9 @@ typedef struct starcal_calib_config {
                                                  gyro_bias_sigma_rad_s > 0; default 0 */
     double gyro_mismatch_ratio;             /**< gyro_map: gyro_noise_mismatch when the
                                                  increment χ²/dof is above this, > 1; default 4 */
+    double gyro_map_sigma2;                 /**< gyro_map: σ̂² of the covariance, >= 0; 0 = from
+                                                 the residuals (default); 1 = the Cramér–Rao
+                                                 bound at the stated noise */
     starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
     /* gates */
     double residual_factor;                 /**< default 2.0 */

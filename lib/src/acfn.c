@@ -24,6 +24,7 @@ void starcal_acfn_options_default(starcal_acfn_options_t *opt)
     opt->max_iterations = 50;
     opt->step_sigma_tol = 1e-6;
     opt->initial_mu = 1e-8;
+    opt->sigma2_fixed = 0.0;
 }
 
 starcal_status_t starcal_acfn_init(starcal_acfn_t *a, const starcal_acfn_options_t *opt,
@@ -38,7 +39,8 @@ starcal_status_t starcal_acfn_init(starcal_acfn_t *a, const starcal_acfn_options
         o = *opt;
     }
     if (o.max_iterations < 1 || o.max_iterations > 1000 || !(o.step_sigma_tol > 0.0) ||
-        !(o.initial_mu >= 0.0) || !isfinite(o.initial_mu) || !isfinite(o.step_sigma_tol)) {
+        !(o.initial_mu >= 0.0) || !isfinite(o.initial_mu) || !isfinite(o.step_sigma_tol) ||
+        !(o.sigma2_fixed >= 0.0) || !isfinite(o.sigma2_fixed)) {
         return STARCAL_ERR_CONFIG;
     }
     if (prob->n_params < 1 || prob->n_params > STARCAL_LM_NMAX || n_frames < 2 ||
@@ -481,7 +483,7 @@ static void fill_result(starcal_acfn_t *a, starcal_lm_stop_t stop, int have_s)
     r->rows_used = a->stats.rows;
     r->blocks_used = a->blocks_acc;
     const double dof = (a->stats.rows > nf) ? (double)(a->stats.rows - nf) : 1.0;
-    r->sigma2_hat = a->stats.residual_chi2 / dof;
+    r->sigma2_hat = (a->opt.sigma2_fixed > 0.0) ? a->opt.sigma2_fixed : a->stats.residual_chi2 / dof;
     if (!have_s) {
         r->stop = STARCAL_LM_STOP_FAILED;
         return;
@@ -559,7 +561,8 @@ static void begin_final(starcal_acfn_t *a, starcal_lm_stop_t stop)
 {
     a->res.stop = stop;
     const double dof = (a->stats.rows > a->n_free) ? (double)(a->stats.rows - a->n_free) : 1.0;
-    a->wdata = 1.0 / fmax(a->stats.residual_chi2 / dof, ACFN_SIGMA2_FLOOR);
+    const double s2 = (a->opt.sigma2_fixed > 0.0) ? a->opt.sigma2_fixed : a->stats.residual_chi2 / dof;
+    a->wdata = 1.0 / fmax(s2, ACFN_SIGMA2_FLOOR);
     start_pass(a, PH_FINAL);
 }
 

@@ -55,6 +55,7 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
     cfg->prescreen_px = 20.0;
     cfg->gyro_map = 0;
     cfg->gyro_mismatch_ratio = 4.0;
+    cfg->gyro_map_sigma2 = 0.0;
 }
 
 /* ---- small helpers ------------------------------------------------------------------ */
@@ -949,6 +950,7 @@ static int cfg_ok(const starcal_calib_config_t *g)
     }
     if (g->gyro_map && (g->method != STARCAL_CALIB_ACFCM || !(g->gyro_arw_rad_rts > 0.0) ||
                         !(g->gyro_bias_sigma_rad_s > 0.0) || !(g->gyro_mismatch_ratio > 1.0) ||
+                        !(g->gyro_map_sigma2 >= 0.0) || !isfinite(g->gyro_map_sigma2) ||
                         !isfinite(g->gyro_mismatch_ratio) || !isfinite(g->gyro_arw_rad_rts))) {
         return 0;
     }
@@ -1991,7 +1993,10 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
             for (uint32_t q = 0; q < mp.n_params; ++q) {
                 mp.param[q].x0 = pl->x[q];
             }
-            const starcal_status_t ms = starcal_acfn_init(&c->acfn, NULL, &mp, c->data.n_frames);
+            starcal_acfn_options_t mo;
+            starcal_acfn_options_default(&mo);
+            mo.sigma2_fixed = c->cfg.gyro_map_sigma2;
+            const starcal_status_t ms = starcal_acfn_init(&c->acfn, &mo, &mp, c->data.n_frames);
             if (ms != STARCAL_OK) {
                 c->state = ST_IDLE;
                 return ms;
