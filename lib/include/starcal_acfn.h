@@ -34,7 +34,9 @@
  * (STARCAL_ACFN_BYTES_PER_FRAME), in the context for STARCAL_MAX_CALIB_FRAMES frames.
  * Fixed workspace besides: the rolling E, Z, z, the frame accumulators H_kk, B_k, g_k,
  * and S, s, H_xx: sizeof(starcal_acfn_t) − STARCAL_MAX_CALIB_FRAMES ·
- * STARCAL_ACFN_BYTES_PER_FRAME (≈ 12 KB at 24 parameters; printed by the benchmark).
+ * STARCAL_ACFN_BYTES_PER_FRAME = 36,032 B on the host at 24 parameters (four 24×24 dense
+ * matrices 18 KB, the result in the LM result shape 14 KB, the copied problem 0.8 KB;
+ * the rolling elimination state is < 1.5 KB). `bench_acfn mem` prints the values.
  *
  * ## Iteration
  * Levenberg–Marquardt with Marquardt scaling on both blocks, Madsen, Nielsen & Tingleff
