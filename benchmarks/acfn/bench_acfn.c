@@ -111,10 +111,18 @@ int main(int argc, char **argv)
         const uint32_t frames = (argc > 6) ? (uint32_t)atoi(argv[6]) : 450u;
         const double arw = mems ? MEMS_ARW : NAV_ARW;
         const double bias = mems ? MEMS_BIAS : NAV_BIAS;
+        /* environment: ACFN_SEED0 (first seed, default 1000), ACFN_NOISE (px, default 0.1),
+         * ACFN_NMETHODS (2: MAP and plain only, default 3: also BA) */
+        const char *e0 = getenv("ACFN_SEED0");
+        const char *en = getenv("ACFN_NOISE");
+        const char *em = getenv("ACFN_NMETHODS");
+        const int seed0 = e0 ? atoi(e0) : 1000;
+        const double noise = en ? atof(en) : 0.1;
+        const int nm = em ? atoi(em) : 3;
         printf("seed,method,dcx,dcy,sig_cx,sig_cy,accepted,inc_chi2,res_chi2\n");
-        for (int k = 0; k < runs; ++k) {
-            sim(frames, 0.1, arw, bias, (uint64_t)(1000 + k));
-            for (int m = 0; m < 3; ++m) {
+        for (int k = seed0 - 1000; k < seed0 - 1000 + runs; ++k) {
+            sim(frames, noise, arw, bias, (uint64_t)(1000 + k));
+            for (int m = 0; m < nm && m < 3; ++m) {
                 starcal_calib_config_t c;
                 cfg_for(&c, m == 0, arw * as, bias * bs);
                 if (m == 2) {
