@@ -1,6 +1,6 @@
 /* Gyro-noise-aware ACF benchmark on the library API (tests/calib/calib_sim.h scenario:
  * paper trajectory, uniform stars, mounting fixed at truth).
- * usage: bench_acfn mem | bound | mc RUNS ARW_SCALE BIAS_SCALE [mems] | time */
+ * usage: bench_acfn mem | bound [SIGMA_PX] | mc RUNS ARW_SCALE BIAS_SCALE [mems] | time */
 #define _POSIX_C_SOURCE 199309L
 #define SIM_MAX_FRAMES 1000
 #define SIM_MAX_OBS 16000
@@ -93,7 +93,7 @@ int main(int argc, char **argv)
             sim(frames[s], 0.0, 0.0, 0.0, 1);
             starcal_calib_config_t c;
             cfg_for(&c, 1, arws[g], biases[g]);
-            c.centroid_sigma_px = 0.1;
+            c.centroid_sigma_px = (argc > 2) ? atof(argv[2]) : 0.1;
             c.gyro_map_sigma2 = 1.0;
             if (run(&c, &r)) {
                 return 1;
@@ -164,6 +164,6 @@ int main(int argc, char **argv)
         }
         return 0;
     }
-    fprintf(stderr, "usage: bench_acfn mem | bound | mc RUNS ARW_SCALE BIAS_SCALE [nav|mems [FRAMES]] | time\n");
+    fprintf(stderr, "usage: bench_acfn mem | bound [SIGMA_PX] | mc RUNS ARW_SCALE BIAS_SCALE [nav|mems [FRAMES]] | time\n");
     return 2;
 }
