@@ -23,6 +23,7 @@
 #include "starcal_window.h"
 #include "starcal_lm.h"
 #include "starcal_calib.h"
+#include "starcal_acfn.h"
 #include "starcal_sensor.h"
 
 /** Library version. */
