@@ -19,5 +19,10 @@ target_compile_features(starcal PUBLIC c_std_11)
 set_target_properties(starcal PROPERTIES C_EXTENSIONS OFF)
 # -ffp-contract=off keeps host and Cortex-M results bit-identical.
 target_compile_options(starcal PRIVATE -ffp-contract=off -fstack-usage)
+# GCC's call graph with stack sizes (*.ci next to each object) for the worst-case stack
+# of every public entry point (scripts/stack_bound.py, docs/robustness.md).
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
+  target_compile_options(starcal PRIVATE -fcallgraph-info=su)
+endif()
 starcal_lib_warnings(starcal)
 target_link_libraries(starcal PUBLIC m)

@@ -102,6 +102,17 @@ else
 fi
 run_step "scripts/static_analysis.sh" ./scripts/static_analysis.sh
 
+# ---- Robustness (issue #10, docs/robustness.md): libFuzzer smoke, 12 s per target
+# (6 targets, ~75 s plus the first Clang build of build/fuzz), then the worst-case stack
+# of every public entry point from the M7 build's call graph (limit 8 KiB).
+robustness_step() {
+  ./scripts/fuzz.sh 12 || return 1
+  if [ -n "${built[m7]:-}" ]; then
+    python3 scripts/stack_bound.py build/m7 --markdown build/m7/stack_bound.md
+  fi
+}
+run_step "robustness: fuzz smoke + M7 stack bound" robustness_step
+
 total=$(($(date +%s) - t_start))
 if [ ${#failed[@]} -ne 0 ]; then
   printf '\n==== %d step(s) FAILED after %ds:\n' "${#failed[@]}" "$total"
