@@ -30,9 +30,9 @@ if(STARCAL_VALGRIND AND NOT STARCAL_SANITIZE)
   # Exit 0 or 1 (accepted or not) pass; 99 is a memcheck error, 2 bad input, signals crash.
   add_test(NAME test_valgrind_calibrate
     COMMAND sh -c "\"$0\" --tool=memcheck --error-exitcode=99 --leak-check=full \
---errors-for-leak-kinds=definite \"$1\" calibrate \"$2\" --method ba --out \"$3\" \
+--errors-for-leak-kinds=definite \"$1\" calibrate \"$2\" --out \"$3\" \
 --no-plots --quiet; rc=$?; echo \"exit $rc\"; [ $rc -eq 0 ] || [ $rc -eq 1 ]"
-            ${STARCAL_VALGRIND} $<TARGET_FILE:starcal_cli> ${STARCAL_SAMPLES_DIR}/lis_sample
+            ${STARCAL_VALGRIND} $<TARGET_FILE:starcal_cli> ${STARCAL_SAMPLES_DIR}/paper_sample
             ${CMAKE_CURRENT_BINARY_DIR}/robust_valgrind_out)
   set_tests_properties(test_valgrind_calibrate PROPERTIES LABELS "valgrind;robustness"
     TIMEOUT 900)
