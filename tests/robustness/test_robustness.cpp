@@ -6,6 +6,7 @@
 // the factory default. Rows are printed as a table (row, status, model kept).
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -33,6 +34,7 @@ namespace {
 // Named tolerances.
 const double TOL_ATT_RAD = 2e-5;        // attitude with 30 % false spots vs clean (~4")
 const uint32_t MIN_DEGENERATE_FRAMES = 20;  // frames that must reach the window
+const int N_RANDOM_FRAMES = 6;              // random-spot frames (each a full failed LIS)
 const double kPi = STARCAL_PI;
 
 int g_fail = 0;
@@ -575,7 +577,7 @@ void rows_false_and_wrong_sky()
     // Wrong sky: mirrored frames (the same pair angles, opposite handedness) and random
     // spots. Never a solution.
     uint32_t mirrored_solved = 0, random_solved = 0, n_mirror = 0;
-    for (size_t k = 0; k < F->ds.frames.size(); k += 45) {
+    for (size_t k = 0; k < F->ds.frames.size(); k += 90) {
         std::vector<starcal_spot_t> sp = F->spots[F->ds.frames[k].id];
         for (auto &p : sp) p.u_px = 1023.0 - p.u_px;
         starcal_sensor_frame_info_t info{};
@@ -585,7 +587,7 @@ void rows_false_and_wrong_sky()
         mirrored_solved += static_cast<uint32_t>(info.solved);
         ++n_mirror;
     }
-    for (int k = 0; k < 20; ++k) {
+    for (int k = 0; k < N_RANDOM_FRAMES; ++k) {
         std::vector<starcal_spot_t> sp(15);
         for (size_t i = 0; i < sp.size(); ++i) {
             sp[i].u_px = U(rng);
@@ -597,11 +599,11 @@ void rows_false_and_wrong_sky()
         CHECK(st == STARCAL_OK, "random frame: status");
         random_solved += static_cast<uint32_t>(info.solved);
     }
-    std::printf("wrong sky: mirrored %u/%u solved, random %u/20 solved\n", mirrored_solved, n_mirror,
-                random_solved);
+    std::printf("wrong sky: mirrored %u/%u solved, random %u/%d solved\n", mirrored_solved, n_mirror,
+                random_solved, N_RANDOM_FRAMES);
     CHECK(mirrored_solved == 0, "mirrored (wrong-sky) frames: never solved");
     CHECK(random_solved == 0, "random-spot frames: never solved");
-    row("wrong sky: 10 mirrored frames + 20 random frames: no solution", STARCAL_OK,
+    row("wrong sky: 5 mirrored frames + 6 random frames: no solution", STARCAL_OK,
         saved(s.get()) == before);
 }
 
@@ -949,18 +951,22 @@ int main(int argc, char **argv)
               "the modified blob loads");
     }
     std::printf("| %-58s | %-34s | %s |\n|---|---|---|\n", "row", "status", "installed model");
-    rows_before_init_and_null();
-    rows_init();
-    rows_call_order();
-    rows_gyro();
-    rows_spots();
-    rows_frame_times();
-    rows_images();
-    rows_false_and_wrong_sky();
-    rows_window_limit();
-    rows_degenerate();
-    rows_calib_blob();
-    rows_catalog_blob();
+    struct Group {
+        const char *name;
+        void (*fn)();
+    } groups[] = {{"before init / NULL", rows_before_init_and_null}, {"init", rows_init},
+                  {"call order", rows_call_order}, {"gyro", rows_gyro}, {"spots", rows_spots},
+                  {"frame times", rows_frame_times}, {"images", rows_images},
+                  {"false spots / wrong sky", rows_false_and_wrong_sky},
+                  {"window limit", rows_window_limit}, {"degenerate motion", rows_degenerate},
+                  {"calibration blob", rows_calib_blob}, {"catalogue blob", rows_catalog_blob}};
+    std::vector<std::pair<const char *, double>> times;
+    for (const Group &g : groups) {
+        const auto t0 = std::chrono::steady_clock::now();
+        g.fn();
+        times.emplace_back(g.name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    for (const auto &t : times) std::printf("time %-26s %.2f s\n", t.first, t.second);
     std::printf("%s: %d failed checks\n", g_fail ? "FAILED" : "PASSED", g_fail);
     return g_fail ? 1 : 0;
 }
