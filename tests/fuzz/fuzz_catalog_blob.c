@@ -1,6 +1,8 @@
 // libFuzzer: the catalogue blob parser. The input is the blob; when it parses (CRC and
 // layout consistent), queries with directions and ranges from the tail of the input must
-// return statuses and in-range indices only.
+// return statuses and in-range indices only. Odd-sized inputs get their trailing CRC
+// recomputed first, so that the layout and content checks behind the CRC are fuzzed too
+// (a real corruption would have to defeat the CRC to reach them).
 #include <math.h>
 
 #include "fuzz_common.h"
@@ -9,6 +11,15 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
+    static uint8_t fixed[1u << 20];
+    if (size >= 8u && size <= sizeof fixed && (size & 1u)) {
+        memcpy(fixed, data, size);
+        const uint32_t crc = starcal_catalog_crc32(fixed, size - 4u);
+        for (unsigned i = 0; i < 4u; ++i) {
+            fixed[size - 4u + i] = (uint8_t)(crc >> (8u * i));
+        }
+        data = fixed;
+    }
     starcal_catalog_t cat;
     memset(&cat, 0, sizeof cat);
     if (starcal_catalog_init(&cat, data, size) != STARCAL_OK) {

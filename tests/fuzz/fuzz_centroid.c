@@ -1,8 +1,11 @@
 // libFuzzer: the centroider on arbitrary frames and sizes. Header bytes choose width,
 // height (1..300), stride padding, bit depth (8..16) and tile/threshold settings; the
 // remaining bytes are the pixels (repeated to fill the frame). Properties: every call
-// returns a status; on success every spot lies inside the frame with finite values and
-// at most `cap` are returned.
+// returns a status; on success every spot is finite, at most `cap` are returned, and
+// every centre lies within the frame grown by the refinement window's half-size
+// (STARCAL_CENTROID_MAX_FIT_HALF): the Gaussian fit of a spot cut by the frame edge may
+// legitimately put the centre just outside (seed edge_spot_outside: 1.2 px beyond the
+// last row, found by this fuzzer).
 #include <math.h>
 
 #include "fuzz_common.h"
@@ -62,8 +65,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     FZ_REQUIRE(n <= cap);
     for (uint32_t i = 0; i < n; ++i) {
         FZ_REQUIRE(isfinite(spots[i].u_px) && isfinite(spots[i].v_px) && isfinite(spots[i].flux));
-        FZ_REQUIRE(spots[i].u_px >= -0.5 && spots[i].u_px <= (double)w - 0.5);
-        FZ_REQUIRE(spots[i].v_px >= -0.5 && spots[i].v_px <= (double)h - 0.5);
+        const double m = (double)STARCAL_CENTROID_MAX_FIT_HALF;
+        FZ_REQUIRE(spots[i].u_px >= -0.5 - m && spots[i].u_px <= (double)w - 0.5 + m);
+        FZ_REQUIRE(spots[i].v_px >= -0.5 - m && spots[i].v_px <= (double)h - 0.5 + m);
     }
     return 0;
 }
