@@ -42,14 +42,6 @@ int g_fail = 0;
 // Feeds whose status a row does not check (a later check reads the summary instead).
 void ignore_status(starcal_status_t st) { static_cast<void>(st); }
 
-// An out-of-range enum value, built without a conversion warning.
-starcal_calib_restore_which_t bad_which()
-{
-    const int seven = 7;
-    starcal_calib_restore_which_t w;
-    std::memcpy(&w, &seven, sizeof w);
-    return w;
-}
 #define CHECK(cond, what)                                                         \
     do {                                                                          \
         if (!(cond)) {                                                            \
@@ -267,9 +259,11 @@ void rows_call_order()
     st = starcal_sensor_accept(s.get());
     CHECK(st == STARCAL_ERR_CALIB_NOT_READY, "accept before any solve");
     row("accept before any solve", st, saved(s.get()) == before);
-    st = starcal_sensor_restore(s.get(), bad_which());
-    CHECK(st == STARCAL_ERR_RANGE, "restore(7)");
-    row("restore with an unknown selector", st, saved(s.get()) == before);
+    // restore with an unknown selector (STARCAL_ERR_RANGE) is tested in C by test_calib
+    // (test_accept_store_blob): an out-of-range enum value is undefined behaviour in C++.
+    st = starcal_sensor_restore(s.get(), STARCAL_CALIB_RESTORE_PREVIOUS);
+    CHECK(st == STARCAL_ERR_CALIB_NOT_READY, "restore previous with none accepted yet");
+    row("restore previous before any accept", st, saved(s.get()) == before);
 
     CHECK(starcal_sensor_start(s.get(), &cc) == STARCAL_OK, "start");
     st = starcal_sensor_step(s.get(), 1000);
