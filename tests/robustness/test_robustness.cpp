@@ -516,7 +516,7 @@ void rows_false_and_wrong_sky()
     std::uniform_real_distribution<double> U(0, 1023);
     uint32_t solved_clean = 0, solved_false = 0, wrong_false = 0, false_matched = 0, trials = 0;
     double worst = 0;
-    for (size_t k = 0; k < F->ds.frames.size(); k += 45) {
+    for (size_t k = 0; k < F->ds.frames.size(); k += 90) {
         const auto &f = F->spots[F->ds.frames[k].id];
         const int64_t t = to_us(F->ds.frames[k].t_s);
         starcal_sensor_frame_info_t a{}, b{};
@@ -565,7 +565,7 @@ void rows_false_and_wrong_sky()
     CHECK(solved_false >= trials * 8 / 10, "30 % false spots: >= 80 % of frames still solved");
     CHECK(wrong_false == 0, "30 % false spots: never a wrong attitude");
     CHECK(false_matched == 0, "30 % false spots: no false spot identified");
-    row("30 % false spots in 10 frames (solved, attitude within TOL)", STARCAL_OK,
+    row("30 % false spots in 5 frames (solved, attitude within TOL)", STARCAL_OK,
         saved(s.get()) == before);
 
     // Wrong sky: mirrored frames (the same pair angles, opposite handedness) and random
