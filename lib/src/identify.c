@@ -3,7 +3,6 @@
 // starcal_identify.h for the outline and docs/identify.md for the reasoning.
 #include "starcal_identify.h"
 
-#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -28,7 +27,7 @@
 #define FIT_STEP_TOL 1e-9
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
-#define VERIFY_MAX_ROUNDS 4
+#define VERIFY_MAX_ROUNDS 3
 // Largest loose gate used in matching, as a fraction of the smaller detector side: a gate
 // wider than this cannot tell spots apart and the candidate is matched star by star only
 // where unambiguous.
@@ -577,15 +576,8 @@ static double match_rms_px(const starcal_identify_t *ctx)
 
 // Leave-one-out check of every match: refit without it (from the full fit) and test its
 // residual against the prediction covariance J H^-1 J^T + sigma^2 E with the chi-square
-// gate gate_sigma^2. A match also fails when that gate is wider than the ambiguity
-// radius (largest eigenvalue of C above (ambiguity_factor sigma_eff)^2): the other
-// matches then cannot predict where its star is (few stars, the distortion terms held
-// only by their priors), so a false spot anywhere in that wider gate would pass and the
-// false-match bound of the tight gate would not hold. Returns the field index of the
-// worst match failing the chi-square gate, else of the least constrained one failing the
-// width bound, or n_field if all pass; *ok = 0 if a fit failed.
-static uint32_t count_matches(const starcal_identify_t *ctx);
-
+// gate gate_sigma^2. Returns the field index of the worst failing match, or n_field if
+// all pass; *ok = 0 if a fit failed.
 static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
 {
     const starcal_camera_t cam0 = ctx->fit_cam;
@@ -593,16 +585,8 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
     memcpy(q0, ctx->fit_q_si, sizeof q0);
     const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
     const double gate2 = ctx->cfg.gate_sigma * ctx->cfg.gate_sigma;
-    // Width bound only while the matches do not hold twice as many residual components
-    // as the fit has parameters (2 n < 2 NPAR): with more, every prediction is held by
-    // the data and the bound would only drop good edge stars.
-    const double amb_s = ctx->cfg.ambiguity_factor * ctx->gate_tight_px;
-    const double lam_max =
-        (count_matches(ctx) < (uint32_t)NPAR) ? amb_s * amb_s : DBL_MAX;
     uint32_t worst = ctx->n_field;
     double worst_m2 = gate2;
-    uint32_t wide = ctx->n_field;
-    double wide_lam = lam_max;
     *ok = 1;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         if (ctx->field[k].spot == NONE16) {
@@ -648,18 +632,10 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
             worst_m2 = m2;
             worst = k;
         }
-        // Largest eigenvalue of the symmetric 2x2 C: tr/2 + sqrt((tr/2)^2 - det).
-        const double ht = 0.5 * (c[0][0] + c[1][1]);
-        const double disc = ht * ht - det;
-        const double lam = ht + sqrt(disc > 0.0 ? disc : 0.0);
-        if (lam > wide_lam) {
-            wide_lam = lam;
-            wide = k;
-        }
     }
     ctx->fit_cam = cam0;
     memcpy(ctx->fit_q_si, q0, sizeof q0);
-    return (worst != ctx->n_field) ? worst : wide;
+    return worst;
 }
 
 static uint32_t count_matches(const starcal_identify_t *ctx)
@@ -671,10 +647,18 @@ static uint32_t count_matches(const starcal_identify_t *ctx)
     return n;
 }
 
+// The fraction is of what the frame can explain: the spots, or the catalogue stars
+// predicted on the detector when there are fewer (a real frame detects many stars fainter
+// than the catalogue, which no attitude can explain).
 static int enough(const starcal_identify_t *ctx, uint32_t n)
 {
+    uint32_t n_visible = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        n_visible += (ctx->field[k].visible != 0) ? 1u : 0u;
+    }
+    const uint32_t n_expl = (n_visible < ctx->n_work) ? n_visible : ctx->n_work;
     return n >= ctx->cfg.min_matches &&
-           (double)n >= ctx->cfg.min_match_fraction * (double)ctx->n_work;
+           (double)n >= ctx->cfg.min_match_fraction * (double)n_expl;
 }
 
 // Load the catalogue stars of the field around the boresight of q_si.
