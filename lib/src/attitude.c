@@ -132,7 +132,7 @@ static starcal_status_t solve_davenport(const double b[3][3], double q[4])
     k[0] = sig;
     for (int i = 0; i < 3; ++i) {
         k[i + 1] = z[i];
-        k[(i + 1) * 4] = z[i];
+        k[(size_t)(i + 1) * 4u] = z[i];
         for (int j = 0; j < 3; ++j) {
             k[(i + 1) * 4 + (j + 1)] = s[i][j] - ((i == j) ? sig : 0.0);
         }

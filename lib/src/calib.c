@@ -2079,10 +2079,10 @@ starcal_status_t starcal_calib_save(const starcal_calib_t *c, uint8_t *buf, size
     double a[7];
     starcal_camera_params_to_array(&m->camera.p, a);
     for (int i = 0; i < 7; ++i) {
-        put_f64(p + 32 + 8 * i, a[i]);
+        put_f64(p + 32 + 8 * (size_t)i, a[i]);
     }
     for (int i = 0; i < 4; ++i) {
-        put_f64(p + 88 + 8 * i, m->q_sg[i]);
+        put_f64(p + 88 + 8 * (size_t)i, m->q_sg[i]);
     }
     put_u32(p + 120, crc32_ieee(p, 120));
     *len = STARCAL_CALIB_BLOB_SIZE;
@@ -2111,11 +2111,11 @@ starcal_status_t starcal_calib_load(starcal_calib_t *c, const uint8_t *buf, size
     m.camera.pv_mm = get_f64(buf + 24);
     double a[7];
     for (int i = 0; i < 7; ++i) {
-        a[i] = get_f64(buf + 32 + 8 * i);
+        a[i] = get_f64(buf + 32 + 8 * (size_t)i);
     }
     starcal_camera_params_from_array(a, &m.camera.p);
     for (int i = 0; i < 4; ++i) {
-        m.q_sg[i] = get_f64(buf + 88 + 8 * i);
+        m.q_sg[i] = get_f64(buf + 88 + 8 * (size_t)i);
     }
     if (check_model(&m) != STARCAL_OK) {
         return STARCAL_ERR_CALIB_BLOB;

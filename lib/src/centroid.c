@@ -127,7 +127,7 @@ static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
 // median-of-three pivot; each round shrinks [lo, hi], so it ends after at most n rounds.
 // Defined for uint16_t (tile samples) and float (tile levels).
 #define DEFINE_SELECT_KTH(NAME, T)                                                       \
-    static T NAME(T *a, uint32_t n, uint32_t k)                                          \
+    static T NAME(T a[], uint32_t n, uint32_t k)                                         \
     {                                                                                    \
         uint32_t lo = 0u;                                                                \
         uint32_t hi = n - 1u;                                                            \
@@ -487,8 +487,8 @@ static int axis_sharp(const starcal_centroid_ctx_t *ctx, uint32_t x, uint32_t y,
     float m = -1e30f;
     int have = 0;
     for (int sgn = -1; sgn <= 1; sgn += 2) {
-        const int64_t nx = (int64_t)x + sgn * dx;
-        const int64_t ny = (int64_t)y + sgn * dy;
+        const int64_t nx = (int64_t)x + (int64_t)sgn * dx;
+        const int64_t ny = (int64_t)y + (int64_t)sgn * dy;
         if (nx < 0 || ny < 0 || nx >= (int64_t)f->width_px || ny >= (int64_t)f->height_px ||
             (nx == excl[0] && ny == excl[1])) {
             continue;

@@ -206,7 +206,7 @@ static void grp_close(starcal_lm_t *lm)
     // Z = U^-1 W^T, column by column of W^T (one row of W per global parameter).
     double z[STARCAL_LM_NMAX][STARCAL_LM_MAX_LOCAL];
     for (uint32_t i = 0; i < n; ++i) {
-        starcal_mat_chol_solve(nl, l, &lm->grp_w[i * nl], z[i]);
+        starcal_mat_chol_solve(nl, l, &lm->grp_w[(size_t)i * nl], z[i]);
     }
     double ub[STARCAL_LM_MAX_LOCAL];
     starcal_mat_chol_solve(nl, l, lm->grp_b, ub);
@@ -257,7 +257,7 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
             // Upper triangle of H += w j jᵀ, g += w j r (rank-1 update per row).
             for (uint32_t i = 0; i < n; ++i) {
                 const double wji = w * jr[i];
-                double *hrow = &h[i * n];
+                double *hrow = &h[(size_t)i * n];
                 g[i] += jr[i] * wr;
                 for (uint32_t k = i; k < n; ++k) {
                     hrow[k] += wji * jr[k];
