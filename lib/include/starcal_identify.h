@@ -10,20 +10,23 @@
  * the error rotation dtheta in S, C_SI,est = exp([dtheta x]) C_SI,true [rad^2].
  *
  * Outline (lost in space):
- *  1. Spots -> unit vectors in S through the nominal camera; the brightest
- *     `max_lis_spots` are used to form triangles in Mortari's pyramid order.
- *  2. For a triangle (i, j, k): the catalogue pairs whose separation matches the spot
- *     angle theta_ij within eps(theta) = eps_abs + eps_rel theta (pair-range search),
- *     joined with the pairs matching theta_ik on the shared star, and the third side and
- *     the handedness (sign of the triple product) checked: candidate star triangles.
+ *  1. Spots -> unit vectors in S through the nominal camera; all triangles of the
+ *     brightest `max_lis_spots` are ranked by the expected number of random star
+ *     triangles that would match them (most distinctive first).
+ *  2. For a triangle with pivot P between its two shorter sides: the catalogue pairs
+ *     whose separation matches each of those sides within eps(theta) (pair-range search;
+ *     eps grows with the separation, docs/identify.md), joined on the shared star, and the
+ *     third side and the handedness (sign of the triple product) checked: candidate star
+ *     triangles.
  *  3. Each candidate is verified: attitude from the three pairs, catalogue stars of the
  *     field (cone search) projected through the nominal camera and matched within a
- *     loose gate derived from the optics tolerances; then a MAP fit of the attitude and
+ *     loose gate derived from the optics tolerances, the attitude re-solved from those
+ *     matches and the field matched again; then a MAP fit of the attitude and
  *     all seven camera intrinsics (Gaussian priors = the configured tolerances) shrinks
  *     the residuals to the centroid noise, and the stars are matched again within a tight
  *     chi-square gate, twice. Every match is then checked on its own (leave-one-out
- *     residual, no second spot or star within the ambiguity radius); a match that fails
- *     is removed, not kept.
+ *     residual, no second spot or star within the ambiguity radius, flux consistent with
+ *     the star's magnitude); a match that fails is removed, not kept.
  *  4. Accepted only if at least `min_matches` verified matches and at least
  *     `min_match_fraction` of the spots are explained; else the next candidate. No
  *     acceptable candidate within the caps -> "no solution" (never a best guess).
@@ -41,7 +44,7 @@
  *
  * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
  * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
- * about 250 KiB, dominated by the two pair buffers and the per-star join heads.
+ * about 306 KiB, dominated by the two pair buffers and their join links.
  */
 #ifndef STARCAL_IDENTIFY_H
 #define STARCAL_IDENTIFY_H
@@ -86,6 +89,9 @@ typedef struct starcal_identify_sky {
     double max_pair_rad;  /**< largest separation the pair query covers [rad], > 0 */
     /** Unit vector u_I of star idx (idx < n_stars). */
     starcal_status_t (*star)(const void *user, uint16_t idx, double u_i[3]);
+    /** Magnitude of star idx (for the photometric check); NULL: no magnitudes, the
+     * check is off. */
+    starcal_status_t (*mag)(const void *user, uint16_t idx, float *mag);
     /** Every pair with separation in [lo_rad, hi_rad], written to out (at most cap);
      * *n = number written. STARCAL_ERR_CAPACITY if more exist (out then holds cap). */
     starcal_status_t (*pairs)(const void *user, double lo_rad, double hi_rad,
@@ -118,6 +124,9 @@ typedef struct starcal_identify_config {
                                     with probability exp(-8) = 3e-4) */
     double ambiguity_factor;   /**< a match is ambiguous when a second spot or star lies
                                     within this many tight gates, [1, 10]; default 2 */
+    double photometric_tol_mag; /**< a match is dropped when its spot's flux is off the
+                                    frame's flux-magnitude relation by more than this
+                                    [mag], [0, 10]; 0 disables; default 1 */
     uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
     double min_match_fraction; /**< fraction of the spots that must be explained, [0, 1];
                                     default 0.3 */
@@ -176,6 +185,7 @@ typedef struct starcal_identify_field_ws {
     uint16_t star;    /**< catalogue index */
     uint16_t spot;    /**< matched spot (work index) or STARCAL_IDENTIFY_NONE */
     int32_t visible;  /**< predicted inside the detector */
+    double zp;        /**< photometric zero point log10(flux) + 0.4 mag of the match */
 } starcal_identify_field_ws_t;
 
 /**
@@ -217,6 +227,7 @@ typedef struct starcal_identify {
     double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
+    double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
 } starcal_identify_t;
