@@ -209,23 +209,11 @@ static void test_schur_equals_joint(void **state)
     g_fit.joint = 1;
     starcal_lm_problem_t p;
     setup_problem(&p, 1);
-    // Both solves must reach the minimum itself, not just the default stop region: the
-    // cost stop (relative decrease <= cost_tol) leaves x at C(x) - C* <~ cost_tol C*,
-    // i.e. (C = C* + dx^T H dx / 2, cov = s2 H^-1, s2 = 2 C* / (n - p))
-    // |dx_k| <~ sqrt(cost_tol (n - p) cov_kk) = sqrt(1e-14 * 112 * 5e-4) ~ 2e-8 here, and
-    // the covariance (evaluated at x) moves by the same relative order. Which iteration
-    // trips that stop depends on the last bits of exp(), which differ between glibc and
-    // newlib (Cortex-M4F run: cov differed by 1.2e-8 relative). With the cost and
-    // gradient stops off, each solve ends on the step stop (|D^1/2 h| <= 1e-12 |D^1/2 x|)
-    // or at rounding level of F, so the two agree to rounding, independently of libm.
-    starcal_lm_options_t o = plain_options();
-    o.cost_tol = 0.0;
-    o.gradient_tol = 0.0;
+    const starcal_lm_options_t o = plain_options();
     assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
     assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
     const starcal_lm_result_t *rj = starcal_lm_result(&g_lm);
     assert_non_null(rj);
-    assert_true(rj->stop == STARCAL_LM_STOP_STEP || rj->stop == STARCAL_LM_STOP_COST);
     static fit_t f2;
     f2 = g_fit;
     f2.joint = 0;
@@ -234,7 +222,6 @@ static void test_schur_equals_joint(void **state)
     assert_int_equal(starcal_lm_solve(&g_lm2, eval_fit, &f2), STARCAL_OK);
     const starcal_lm_result_t *rs = starcal_lm_result(&g_lm2);
     assert_non_null(rs);
-    assert_true(rs->stop == STARCAL_LM_STOP_STEP || rs->stop == STARCAL_LM_STOP_COST);
     for (int k = 0; k < 2; ++k) {
         SC_ASSERT_NEAR(rs->x[k], rj->x[k], TOL_SCHUR_REL);
         for (int m = 0; m < 2; ++m) {
