@@ -1559,7 +1559,7 @@ static starcal_status_t map_eval(void *user, uint32_t i, uint32_t k, const doubl
 {
     starcal_calib_t *c = (starcal_calib_t *)user;
     (void)k;
-    if (((c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) || starcal_lm_block_rejected(&c->lm, i)) {
+    if ((((unsigned)c->prescreen_bad[i >> 3] >> (i & 7u)) & 1u) || starcal_lm_block_rejected(&c->lm, i)) {
         return 1;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
