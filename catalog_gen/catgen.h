@@ -202,10 +202,29 @@ std::string blob_to_c_source(const std::vector<uint8_t> &blob, const std::string
  */
 void write_dump_csv(std::ostream &os, const std::vector<SkyEntry> &entries);
 
+/** Mean number of catalogue stars wanted in the detector field (lost in space needs a
+ * dozen spots to form triangles and to verify; real frames miss some). */
+constexpr double kStarsPerField = 20.0;
+
+/**
+ * Magnitude limit that puts kStarsPerField catalogue stars, on average over the sky, in
+ * the detector field of @p g: solves N(Hp <= m) * Omega / (4 pi) = kStarsPerField with
+ * Omega = W H pu pv / f^2 [sr] and the Hipparcos-2 cumulative count
+ *   N(Hp <= m) = 4559 * 10^(0.46 (m - 6))
+ * (a fit to hip2.dat: 4559 / 13943 / 37622 stars at Hp 6 / 7 / 8, within 5 % over 6..8).
+ * The result is clamped to [floor_mag, the magnitude where N reaches 90 % of
+ * STARCAL_MAX_IDENTIFY_STARS], so that wide fields keep the floor (6.0 by default: the
+ * reference sensor's catalogue is unchanged) and narrow fields get as deep as the
+ * identification capacity allows.
+ */
+double mag_limit_for_field(const SensorGeometry &g, double floor_mag);
+
 /**
  * Options from a dataset's sensor.json (CONVENTIONS §5): width, height, pitch_mm,
  * camera.f_mm and, if present and not null, catalog_epoch_jyear; other fields of @p base
- * are kept. @throws std::runtime_error naming the file and the field.
+ * are kept, except that mag_limit becomes mag_limit_for_field(sensor, base.mag_limit)
+ * (deeper for narrow fields, never shallower than the base).
+ * @throws std::runtime_error naming the file and the field.
  */
 Options options_from_sensor_json(const std::string &path, Options base = Options());
 

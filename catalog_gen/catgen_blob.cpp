@@ -2,6 +2,8 @@
 // and CSV forms, sensor.json options, and the per-user catalogue cache.
 #include "catgen.h"
 
+#include "starcal_config.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <iterator>
@@ -448,7 +450,21 @@ Options options_from_sensor_json(const std::string &path, Options base)
         !(g.f_mm > 0)) {
         throw std::runtime_error(path + ": width/height/pitch_mm/camera.f_mm must be positive");
     }
+    base.mag_limit = mag_limit_for_field(g, base.mag_limit);
     return base;
+}
+
+double mag_limit_for_field(const SensorGeometry &g, double floor_mag)
+{
+    constexpr double kN6 = 4559.0;     // Hipparcos-2 entries with Hp <= 6
+    constexpr double kSlope = 0.46;    // d log10 N / d Hp between Hp 6 and 8
+    const double omega_sr = static_cast<double>(g.width_px) * g.height_px * g.pitch_u_mm *
+                            g.pitch_v_mm / (g.f_mm * g.f_mm);
+    const double n_sky = kStarsPerField * 4.0 * 3.14159265358979323846 / omega_sr;
+    const double m = 6.0 + std::log10(n_sky / kN6) / kSlope;
+    const double m_cap =
+        6.0 + std::log10(0.9 * static_cast<double>(STARCAL_MAX_IDENTIFY_STARS) / kN6) / kSlope;
+    return std::max(floor_mag, std::min(m, m_cap));
 }
 
 void write_file(const std::string &path, const std::vector<uint8_t> &bytes)

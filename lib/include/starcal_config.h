@@ -138,9 +138,10 @@
 #ifndef STARCAL_MAX_IDENTIFY_PAIRS
 #define STARCAL_MAX_IDENTIFY_PAIRS 16384
 #endif
-/** Catalogue stars (indexes are uint16_t). */
+/** Catalogue stars (indexes are uint16_t). 32768 holds Hipparcos-2 to Hp 7.8, which a
+ * 5-6 degree field needs for a dozen stars in the field (catgen mag_limit_for_field). */
 #ifndef STARCAL_MAX_IDENTIFY_STARS
-#define STARCAL_MAX_IDENTIFY_STARS 8192
+#define STARCAL_MAX_IDENTIFY_STARS 32768
 #endif
 /** Candidate star triangles kept per spot triangle. */
 #ifndef STARCAL_MAX_IDENTIFY_CANDIDATES

@@ -41,7 +41,7 @@
  *
  * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
  * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
- * about 250 KiB, dominated by the two pair buffers and the per-star join heads.
+ * about 300 KiB, dominated by the two pair buffers and the per-star join heads.
  */
 #ifndef STARCAL_IDENTIFY_H
 #define STARCAL_IDENTIFY_H
