@@ -25,7 +25,8 @@
  *     residual, no second spot or star within the ambiguity radius); a match that fails
  *     is removed, not kept.
  *  4. Accepted only if at least `min_matches` verified matches and at least
- *     `min_match_fraction` of the spots are explained; else the next candidate. No
+ *     `min_match_fraction` of the spots (or of the catalogue stars predicted on the detector,
+ *     when fewer) are explained; else the next candidate. No
  *     acceptable candidate within the caps -> "no solution" (never a best guess).
  *  5. The reported attitude is the q-method solution of the verified pairs with the
  *     nominal (uncalibrated) camera, weighted by the centroid sigma.
@@ -119,7 +120,9 @@ typedef struct starcal_identify_config {
     double ambiguity_factor;   /**< a match is ambiguous when a second spot or star lies
                                     within this many tight gates, [1, 10]; default 2 */
     uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
-    double min_match_fraction; /**< fraction of the spots that must be explained, [0, 1];
+    double min_match_fraction; /**< fraction of the spots (or of the catalogue stars
+                                    predicted on the detector, when fewer) that must be
+                                    explained, [0, 1];
                                     default 0.3 */
     uint32_t max_lis_spots;    /**< brightest spots used to form triangles,
                                     [3, STARCAL_MAX_IDENTIFY_LIS_SPOTS]; default 12 */

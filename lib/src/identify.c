@@ -633,10 +633,18 @@ static uint32_t count_matches(const starcal_identify_t *ctx)
     return n;
 }
 
+// The fraction is of what the frame can explain: the spots, or the catalogue stars
+// predicted on the detector when there are fewer (a real frame detects many stars fainter
+// than the catalogue, which no attitude can explain).
 static int enough(const starcal_identify_t *ctx, uint32_t n)
 {
+    uint32_t n_visible = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        n_visible += (ctx->field[k].visible != 0) ? 1u : 0u;
+    }
+    const uint32_t n_expl = (n_visible < ctx->n_work) ? n_visible : ctx->n_work;
     return n >= ctx->cfg.min_matches &&
-           (double)n >= ctx->cfg.min_match_fraction * (double)ctx->n_work;
+           (double)n >= ctx->cfg.min_match_fraction * (double)n_expl;
 }
 
 // Load the catalogue stars of the field around the boresight of q_si.
