@@ -1,0 +1,321 @@
+#!/usr/bin/env python3
+"""Real night-sky images (tests/data/real, MIT-licensed) through the CLI only.
+
+Per dataset: `starcal centroid` on the images, `starcal identify` (no gyro: every frame
+lost in space on its own) on those centroids, and the attitudes compared with the
+astrometry.net reference solutions (reference.csv q_SI: a pinhole camera with the
+sensor.json focal length and principal point at the detector centre, the same model the
+identification reports with). Then `starcal calibrate --method ba` over all frames of the
+camera and its plate scale compared with the reference solutions' WCS scale, like for
+like (see benchmarks/real/RESULTS.md): the BA camera is projected onto the WCS model
+(TAN + order-2 SIP about the frame's CRPIX, linear least squares over a detector grid) and
+that model's linear scale compared with the WCS scale. The paraxial scale 206264.8 pu/f
+is reported as well. Finally one frame as a 16-bit TIFF (real_png_to_tiff16, OpenCV:
+the same values in a 16-bit container) through centroid + identify must give the PNG's
+result.
+
+Usage: test_real_images.py STARCAL_BIN TIFF_TOOL REAL_DATA_DIR SCRATCH_DIR MODE [DATASET...]
+MODE identify: only the identification goals count (rate and attitude error per frame);
+MODE calibrate: the BA plate scale, the plots and the TIFF path count (identification
+numbers are printed but not checked).
+Prints one line of numbers per check (collected into benchmarks/real/RESULTS.md).
+"""
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+
+ATT_FLOOR_ARCMIN = 1.0      # attitude error allowed regardless of the geometry (issue #6)
+ATT_SIGMA = 5.0             # ... or 5 sigma of the frame's geometry
+SCALE_TOL_REL = 0.005       # BA plate scale vs the reference solutions (issue #9)
+REF_SIGMA_UNKNOWN_PX = 1.0  # reference fit noise where reference.csv gives none (granasat)
+TIFF_TOL_PX = 1e-4          # 16-bit TIFF centroids vs the PNG's (same pixel values: float rounding only)
+RAD2ARCSEC = 206264.80624709636
+TIFF_TOL_ARCSEC = 0.01      # ... and their attitudes
+DATASETS = ["granasat", "openstartracker_feb16", "openstartracker_may8_0.1sec_gain40"]
+
+failures = []
+
+
+COUNT_IDENTIFY = True
+
+
+def check(cond, what):
+    print(("ok:   " if cond else "FAIL: ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def check_id(cond, what):
+    """An identification goal: counts in MODE identify, printed only in MODE calibrate."""
+    if COUNT_IDENTIFY:
+        check(cond, what)
+    else:
+        print(("info ok:   " if cond else "info FAIL: ") + what)
+
+
+def run(args, timeout=900):
+    p = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def qmul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def qconj(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def rot(q):
+    """R(q) = C_SI of CONVENTIONS §2 (Hamilton, passive: v_S = R v_I)."""
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)],
+                     [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)],
+                     [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def err_vec(q_est, q_ref):
+    """Rotation vector of C_est C_ref^T [rad] (small), in S."""
+    e = rot(q_est) @ rot(q_ref).T
+    return 0.5 * np.array([e[1, 2] - e[2, 1], e[2, 0] - e[0, 2], e[0, 1] - e[1, 0]])
+
+
+def unproject_pinhole(u, v, sensor):
+    c = sensor["camera"]
+    pu, pv = sensor["pitch_mm"]
+    s = np.array([(u - c["cx"]) * pu, (v - c["cy"]) * pv, c["f_mm"]])
+    return s / np.linalg.norm(s)
+
+
+def geometry_cov(dirs, sigma_px, f_px):
+    """Attitude error covariance in S of a q-method fit to unit vectors with isotropic
+    angular noise sigma_px / f_px (Shuster's QUEST covariance: (sum (I - s s^T)/s^2)^-1)."""
+    sig = sigma_px / f_px
+    info = np.zeros((3, 3))
+    for s in dirs:
+        info += (np.eye(3) - np.outer(s, s)) / sig ** 2
+    return np.linalg.inv(info)
+
+
+def check_identify(name, ds, work, exe):
+    sensor = json.load(open(os.path.join(ds, "sensor.json")))
+    pitch = 0.5 * (sensor["pitch_mm"][0] + sensor["pitch_mm"][1])
+    f_px = sensor["camera"]["f_mm"] / pitch
+    copy = os.path.join(work, "dataset")
+    shutil.copytree(ds, copy)
+    for extra in ("matches.csv",):  # source files the tools must not see
+        if os.path.exists(os.path.join(copy, extra)):
+            os.remove(os.path.join(copy, extra))
+    rc, out, err = run([exe, "centroid", copy, "--out", os.path.join(work, "centroid")])
+    check(rc == 0, f"{name}: centroid exits 0 ({err.strip()[:200]})")
+    shutil.copy(os.path.join(work, "centroid", "centroids.csv"), copy)
+    rc, out, err = run([exe, "identify", copy, "--out", os.path.join(work, "identify")])
+    print(out.strip())
+    check(rc == 0, f"{name}: identify exits 0 ({err.strip()[:200]})")
+    atts = {int(r["frame"]): r for r in read_csv(os.path.join(work, "identify", "attitudes.csv"))}
+    matches = read_csv(os.path.join(work, "identify", "matches.csv"))
+    refs = read_csv(os.path.join(ds, "reference.csv"))
+    n_ok = 0
+    for ref in refs:
+        fr = int(ref["frame"])
+        a = atts.get(fr)
+        if a is None or a["status"] != "ok":
+            check_id(False, f"{name}: frame {fr} identified")
+            continue
+        q_est = np.array([float(a[k]) for k in ("qw", "qx", "qy", "qz")])
+        q_ref = np.array([float(ref[k]) for k in ("qw", "qx", "qy", "qz")])
+        d = err_vec(q_est, q_ref)
+        dirs = [unproject_pinhole(float(m["u_px"]), float(m["v_px"]), sensor)
+                for m in matches if int(m["frame"]) == fr]
+        # The frame's geometry: its matched stars with the reference fit's residual as the
+        # per-axis noise (the reference is itself a fit at that level).
+        # granasat's reference has no residual (no matched list): REF_SIGMA_UNKNOWN_PX.
+        rr = float(ref["resid_rms_px"])
+        sigma_px = max(rr, 0.3) if math.isfinite(rr) else REF_SIGMA_UNKNOWN_PX
+        cov = geometry_cov(dirs, sigma_px, f_px)
+        mahal = math.sqrt(float(d @ np.linalg.solve(cov, d)))
+        ang_arcmin = np.linalg.norm(d) * RAD2ARCSEC / 60.0
+        cross = math.hypot(d[0], d[1]) * RAD2ARCSEC
+        roll = abs(d[2]) * RAD2ARCSEC
+        good = ang_arcmin <= ATT_FLOOR_ARCMIN or mahal <= ATT_SIGMA
+        n_ok += good
+        check_id(good, f"{name}: frame {fr} n_matched {a['n_matched']} attitude error "
+              f"{ang_arcmin:.3f}' (cross-boresight {cross:.1f}\", roll {roll:.1f}\") = "
+              f"{mahal:.2f} sigma of its geometry")
+    print(f"RESULT identify {name}: {n_ok}/{len(refs)} reference frames identified within "
+          f"max(1', 5 sigma); {sum(1 for r in atts.values() if r['status'] == 'ok')}/"
+          f"{len(atts)} frames solved in all")
+    return copy
+
+
+def read_wcs(path):
+    cards = {}
+    with open(path, "rb") as f:
+        data = f.read().decode("ascii", "replace")
+    for i in range(0, len(data), 80):
+        c = data[i:i + 80]
+        if "=" in c[:10]:
+            k = c[:8].strip()
+            v = c[10:].split("/")[0].strip().strip("'").strip()
+            cards[k] = v
+    return cards
+
+
+def ba_unproject(u, v, cam, pu, pv):
+    """CONVENTIONS §4 inverse: pixel -> unit direction in S (fixed-point on the distortion)."""
+    xd = (u - cam["cx"]) * pu
+    yd = (v - cam["cy"]) * pv
+    xb, yb = xd.copy(), yd.copy()
+    for _ in range(50):
+        r2 = xb * xb + yb * yb
+        dx = xb * (cam["q1"] * r2 + cam["q2"] * r2 * r2) + cam["p1"] * (r2 + 2 * xb * xb) + \
+            2 * cam["p2"] * xb * yb
+        dy = yb * (cam["q1"] * r2 + cam["q2"] * r2 * r2) + cam["p2"] * (r2 + 2 * yb * yb) + \
+            2 * cam["p1"] * xb * yb
+        xb, yb = xd - dx, yd - dy
+    s = np.stack([xb, yb, np.full_like(xb, cam["f_mm"])], axis=-1)
+    return s / np.linalg.norm(s, axis=-1, keepdims=True)
+
+
+def wcs_equivalent_scale(cam, sensor, crpix_u, crpix_v):
+    """Linear scale ["/px] that a TAN + order-2 SIP fit about (crpix_u, crpix_v) gives when
+    the sky is imaged by the camera `cam`: tangent-plane coordinates xi of a 41 x 31 grid of
+    detector pixels (about the direction of the CRPIX pixel), regressed on the pixel offsets
+    p and their quadratic terms (SIP: xi = CD (p + A2(p)), no constant); scale =
+    sqrt|det CD|."""
+    pu, pv = sensor["pitch_mm"]
+    W, H = sensor["width"], sensor["height"]
+    uu, vv = np.meshgrid(np.linspace(0, W - 1, 41), np.linspace(0, H - 1, 31))
+    uu, vv = uu.ravel(), vv.ravel()
+    s = ba_unproject(uu, vv, cam, pu, pv)
+    d0 = ba_unproject(np.array([crpix_u]), np.array([crpix_v]), cam, pu, pv)[0]
+    e1 = np.cross([0.0, 1.0, 0.0], d0)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d0, e1)
+    z = s @ d0
+    xi = np.stack([s @ e1 / z, s @ e2 / z], axis=-1)
+    px, py = uu - crpix_u, vv - crpix_v
+    A = np.stack([px, py, px * px, px * py, py * py], axis=-1)
+    coef, *_ = np.linalg.lstsq(A, xi, rcond=None)
+    cd = coef[:2, :].T
+    return math.sqrt(abs(np.linalg.det(cd))) * RAD2ARCSEC
+
+
+def check_calibrate(name, ds, copy, work, exe):
+    sensor = json.load(open(os.path.join(ds, "sensor.json")))
+    pitch = 0.5 * (sensor["pitch_mm"][0] + sensor["pitch_mm"][1])
+    refs = read_csv(os.path.join(ds, "reference.csv"))
+    out = os.path.join(work, "ba")
+    rc, so, se = run([exe, "calibrate", copy, "--method", "ba", "--out", out])
+    print(so.strip())
+    if not os.path.exists(os.path.join(out, "report.json")):
+        check(False, f"{name}: calibrate --method ba wrote report.json (rc {rc}: {se.strip()[:300]})")
+        return
+    rep = json.load(open(os.path.join(out, "report.json")))
+    cam = rep["camera"]
+    check(rep["status"] == "converged", f"{name}: BA status {rep['status']} (rc {rc}), "
+          f"frames_used {rep['frames_used']}, stars_used {rep['stars_used']}, "
+          f"residual RMS {rep['residual_rms_px']} px, flags {rep['flags']}")
+    ref_scales = [float(r["scale_arcsec_px"]) for r in refs]
+    ref_mean = sum(ref_scales) / len(ref_scales)
+    paraxial = RAD2ARCSEC * pitch / cam["f_mm"]
+    eq = []
+    for r in refs:
+        w = read_wcs(os.path.join(ds, r["wcs_file"]))
+        eq.append(wcs_equivalent_scale(cam, sensor, float(w["CRPIX1"]) - 1.0,
+                                       float(w["CRPIX2"]) - 1.0) / float(r["scale_arcsec_px"]))
+    eq_rel = sum(eq) / len(eq) - 1.0
+    k1 = cam["q1"] * cam["f_mm"] ** 2
+    print(f"RESULT ba {name}: f/pitch {cam['f_mm'] / pitch:.1f} px +- "
+          f"{rep['sigma']['f_mm'] / pitch:.1f}, paraxial scale {paraxial:.4f}\"/px, reference "
+          f"mean {ref_mean:.4f}\"/px (paraxial {100 * (paraxial / ref_mean - 1):+.3f} %), "
+          f"WCS-equivalent scale of the BA camera {100 * eq_rel:+.3f} % from the reference WCS "
+          f"(mean over {len(eq)} frames), k1 = q1 f^2 = {k1:.4g}, cx {cam['cx']:.1f} "
+          f"cy {cam['cy']:.1f}, residual RMS {rep['residual_rms_px']} px")
+    check(abs(eq_rel) <= SCALE_TOL_REL,
+          f"{name}: BA WCS-equivalent plate scale within {100 * SCALE_TOL_REL:.1f} % of the "
+          f"reference ({100 * eq_rel:+.3f} %)")
+    for p in ("residuals_map.png", "residual_histograms.png"):
+        check(os.path.getsize(os.path.join(out, p)) > 1000, f"{name}: plot {p} written")
+
+
+def check_tiff(ds, work, exe, tiff_tool):
+    frames = read_csv(os.path.join(ds, "frames.csv"))
+    png = os.path.join(work, "png")
+    tif = os.path.join(work, "tif")
+    for d, ext in ((png, ".png"), (tif, ".tif")):
+        os.makedirs(os.path.join(d, "images"))
+        shutil.copy(os.path.join(ds, "sensor.json"), d)
+        with open(os.path.join(d, "frames.csv"), "w") as f:
+            f.write("frame,t_s,image\n")
+            img = os.path.splitext(frames[0]["image"])[0] + ext
+            f.write(f"{frames[0]['frame']},0,{img}\n")
+        src = os.path.join(ds, frames[0]["image"])
+        if ext == ".png":
+            shutil.copy(src, os.path.join(d, img))
+        else:
+            rc, _, err = run([tiff_tool, src, os.path.join(d, img)])
+            check(rc == 0, f"16-bit TIFF written ({err.strip()})")
+    res = {}
+    for d in (png, tif):
+        # Saturation defaults to the full scale of the image depth; the sensor behind the
+        # TIFF still saturates at 255 ADU, so say so.
+        floor = ["--saturation", "255"] if d == tif else []
+        rc, _, err = run([exe, "centroid", d, "--out", d + "_c"] + floor)
+        check(rc == 0, f"centroid {os.path.basename(d)} exits 0 ({err.strip()[:200]})")
+        shutil.copy(os.path.join(d + "_c", "centroids.csv"), d)
+        rc, _, err = run([exe, "identify", d, "--out", d + "_i"])
+        res[d] = (read_csv(os.path.join(d, "centroids.csv")),
+                  read_csv(os.path.join(d + "_i", "attitudes.csv")))
+    (cp, ap), (ct, at) = res[png], res[tif]
+    check(len(cp) == len(ct) and len(cp) > 0, f"TIFF: {len(ct)} spots, PNG: {len(cp)} spots")
+    if len(cp) == len(ct):
+        dmax = max(max(abs(float(a["u_px"]) - float(b["u_px"])),
+                       abs(float(a["v_px"]) - float(b["v_px"]))) for a, b in zip(cp, ct))
+        check(dmax <= TIFF_TOL_PX, f"TIFF centroids equal the PNG's within {TIFF_TOL_PX} px "
+              f"(largest difference {dmax:.2e} px)")
+    check(ap[0]["status"] == "ok" and at[0]["status"] == "ok", "TIFF and PNG frame identified")
+    if ap[0]["status"] == "ok" and at[0]["status"] == "ok":
+        qa = np.array([float(ap[0][k]) for k in ("qw", "qx", "qy", "qz")])
+        qt = np.array([float(at[0][k]) for k in ("qw", "qx", "qy", "qz")])
+        ang = np.linalg.norm(err_vec(qt, qa)) * RAD2ARCSEC
+        check(ang <= TIFF_TOL_ARCSEC, f"TIFF attitude equals the PNG's ({ang:.2e}\")")
+
+
+def main():
+    global COUNT_IDENTIFY
+    exe, tiff_tool, data, scratch, mode = sys.argv[1:6]
+    names = sys.argv[6:] or DATASETS
+    COUNT_IDENTIFY = mode == "identify"
+    shutil.rmtree(scratch, ignore_errors=True)
+    os.makedirs(scratch)
+    for name in names:
+        ds = os.path.join(data, name)
+        work = os.path.join(scratch, name)
+        os.makedirs(work)
+        copy = check_identify(name, ds, work, exe)
+        if mode == "calibrate":
+            check_calibrate(name, ds, copy, work, exe)
+    if mode == "calibrate":
+        check_tiff(os.path.join(data, "openstartracker_feb16"), os.path.join(scratch, "tiff"),
+                   exe, tiff_tool)
+    print(f"{len(failures)} failure(s)")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
