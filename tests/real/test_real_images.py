@@ -37,6 +37,7 @@ REF_SIGMA_UNKNOWN_PX = 1.0  # reference fit noise where reference.csv gives none
 TIFF_TOL_PX = 1e-4          # 16-bit TIFF centroids vs the PNG's (same pixel values: float rounding only)
 RAD2ARCSEC = 206264.80624709636
 TIFF_TOL_ARCSEC = 0.01      # ... and their attitudes
+TIFF_DATASET = "openstartracker_may8_0.1sec_gain40"  # its frame 0 goes through the TIFF path
 DATASETS = ["granasat", "openstartracker_feb16", "openstartracker_may8_0.1sec_gain40"]
 
 failures = []
@@ -311,7 +312,7 @@ def main():
         if mode == "calibrate":
             check_calibrate(name, ds, copy, work, exe)
     if mode == "calibrate":
-        check_tiff(os.path.join(data, "openstartracker_feb16"), os.path.join(scratch, "tiff"),
+        check_tiff(os.path.join(data, TIFF_DATASET), os.path.join(scratch, "tiff"),
                    exe, tiff_tool)
     print(f"{len(failures)} failure(s)")
     return 1 if failures else 0
