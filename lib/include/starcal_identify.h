@@ -28,7 +28,8 @@
  *     residual, no second spot or star within the ambiguity radius, flux consistent with
  *     the star's magnitude); a match that fails is removed, not kept.
  *  4. Accepted only if at least `min_matches` verified matches and at least
- *     `min_match_fraction` of the spots are explained; else the next candidate. No
+ *     `min_match_fraction` of the spots (or of the catalogue stars predicted on the detector,
+ *     when fewer) are explained; else the next candidate. No
  *     acceptable candidate within the caps -> "no solution" (never a best guess).
  *  5. The reported attitude is the q-method solution of the verified pairs with the
  *     nominal (uncalibrated) camera, weighted by the centroid sigma.
@@ -44,7 +45,8 @@
  *
  * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
  * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
- * about 306 KiB, dominated by the two pair buffers and their join links.
+ * about 354 KiB (362776 bytes), dominated by the two pair buffers, their join links and
+ * the per-star join heads (64 KiB at STARCAL_MAX_IDENTIFY_STARS 32768).
  */
 #ifndef STARCAL_IDENTIFY_H
 #define STARCAL_IDENTIFY_H
@@ -128,7 +130,9 @@ typedef struct starcal_identify_config {
                                     frame's flux-magnitude relation by more than this
                                     [mag], [0, 10]; 0 disables; default 1 */
     uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
-    double min_match_fraction; /**< fraction of the spots that must be explained, [0, 1];
+    double min_match_fraction; /**< fraction of the spots (or of the catalogue stars
+                                    predicted on the detector, when fewer) that must be
+                                    explained, [0, 1];
                                     default 0.3 */
     uint32_t max_lis_spots;    /**< brightest spots used to form triangles,
                                     [3, STARCAL_MAX_IDENTIFY_LIS_SPOTS]; default 12 */
