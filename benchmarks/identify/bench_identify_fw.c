@@ -12,7 +12,7 @@
 #include "starcal_math.h"
 
 extern const unsigned char sc_catalog_blob[];
-extern const size_t sc_catalog_blob_size;
+extern const size_t sc_catalog_blob_len;
 
 #define N_FRAMES 12
 #define PI_ STARCAL_PI
@@ -125,7 +125,7 @@ int main(void)
         (void)printf("bench_identify_fw: run under QEMU -icount shift=7\n");
         return 1;
     }
-    if (starcal_catalog_init(&g_cat, sc_catalog_blob, sc_catalog_blob_size) != STARCAL_OK) {
+    if (starcal_catalog_init(&g_cat, sc_catalog_blob, sc_catalog_blob_len) != STARCAL_OK) {
         (void)printf("bench_identify_fw: catalogue blob rejected\n");
         return 1;
     }
