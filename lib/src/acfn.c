@@ -732,7 +732,7 @@ starcal_status_t starcal_acfn_debug_step(starcal_acfn_t *a, starcal_acfn_frame_f
     if (st == STARCAL_OK) {
         memcpy(dx, a->dx, sizeof(double) * a->n);
         for (uint32_t k = 0; k < a->n_frames; ++k) {
-            memcpy(&ddelta[3u * k], a->step[k], sizeof a->step[k]);
+            memcpy(&ddelta[3u * (size_t)k], a->step[k], sizeof a->step[k]);
         }
     }
     a->mu = mu;
