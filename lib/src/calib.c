@@ -1569,6 +1569,9 @@ static starcal_status_t map_eval(void *user, uint32_t i, uint32_t k, const doubl
         c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
     }
     fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
+    // Bitwise identity is the cache key on purpose: a -0.0/+0.0 or NaN-payload mismatch
+    // only forces a recompute, never a stale value.
+    // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c)
     if (memcmp(c->map_dcache, delta, sizeof c->map_dcache) != 0) {
         fc->gen = 0;
         memcpy(c->map_dcache, delta, sizeof c->map_dcache);
