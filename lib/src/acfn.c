@@ -488,7 +488,9 @@ static void fill_result(starcal_acfn_t *a, starcal_lm_stop_t stop, int have_s)
         r->stop = STARCAL_LM_STOP_FAILED;
         return;
     }
-    double inv[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
+    // The inverse goes to work2 and the scaled S to work (the factor is spent once the
+    // inverse is formed): no NMAX² arrays on the stack (issue #10's 8 KiB bound).
+    double *inv = a->work2;
     starcal_mat_chol_inverse(nf, a->work, inv);
     for (uint32_t i = 0; i < nf; ++i) {
         for (uint32_t j = 0; j < nf; ++j) {
@@ -510,11 +512,11 @@ static void fill_result(starcal_acfn_t *a, starcal_lm_stop_t stop, int have_s)
     for (uint32_t i = 0; i < nf; ++i) {
         for (uint32_t j = 0; j < nf; ++j) {
             const double den = sqrt(a->smat[i * nf + i] * a->smat[j * nf + j]);
-            a->work2[i * nf + j] = (den > 0.0) ? a->smat[i * nf + j] / den : 0.0;
+            a->work[i * nf + j] = (den > 0.0) ? a->smat[i * nf + j] / den : 0.0;
         }
     }
-    double evecs[STARCAL_LM_NMAX * STARCAL_LM_NMAX];
-    const starcal_status_t est = starcal_mat_sym_eig(nf, a->work2, a->evals, evecs);
+    double *evecs = a->work2;
+    const starcal_status_t est = starcal_mat_sym_eig(nf, a->work, a->evals, evecs);
     r->condition_number = (est == STARCAL_OK && a->evals[0] > 0.0) ? a->evals[nf - 1] / a->evals[0] : 1e300;
     uint32_t wi = 0;
     double wmax = -1.0;

@@ -1933,6 +1933,50 @@ static void build_result(starcal_calib_t *c)
 
 /* ---- step --------------------------------------------------------------------------- */
 
+// The MAP start and the post phase stay out of starcal_calib_step's frame: their locals
+// (a problem copy, the prepared camera, the result build) would otherwise sit under the
+// MAP stage's deep call path (scripts/stack_bound.py, issue #10's 8 KiB bound).
+#if defined(__GNUC__) || defined(__clang__)
+#define CALIB_NOINLINE __attribute__((noinline))
+#else
+#define CALIB_NOINLINE
+#endif
+
+// MAP refinement from the plain solution, with its rejected star images.
+static CALIB_NOINLINE starcal_status_t map_begin(starcal_calib_t *c)
+{
+    starcal_lm_problem_t mp = c->lm.prob;
+    const starcal_lm_result_t *pl = starcal_lm_result(&c->lm);
+    for (uint32_t q = 0; q < mp.n_params; ++q) {
+        mp.param[q].x0 = pl->x[q];
+    }
+    starcal_acfn_options_t mo;
+    starcal_acfn_options_default(&mo);
+    mo.sigma2_fixed = c->cfg.gyro_map_sigma2;
+    return starcal_acfn_init(&c->acfn, &mo, &mp, c->data.n_frames);
+}
+
+// PH_POST: per-frame residual statistics within the budget, then the result.
+static CALIB_NOINLINE starcal_status_t post_step(starcal_calib_t *c, uint32_t budget)
+{
+    const starcal_lm_result_t *lr = solve_result(c);
+    prep_t p;
+    prepare(c, lr->x, &p);
+    while (c->cursor < c->data.n_frames && budget > 0) {
+        const uint32_t k = c->cursor++;
+        post_frame(c, k, &p);
+        const uint32_t cost = (uint32_t)c->data.frames[k].n_obs * (2u * REFIT_ITERS + 1u) + 1u;
+        budget = (cost >= budget) ? 0u : budget - cost;
+    }
+    if (c->cursor < c->data.n_frames) {
+        return STARCAL_IN_PROGRESS;
+    }
+    build_result(c);
+    c->state = ST_DONE;
+    c->cursor2 = 1; // result not yet consumed by accept
+    return STARCAL_OK;
+}
+
 starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
 {
     if (c == NULL) {
@@ -1991,16 +2035,7 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
             return st;
         }
         if (c->cfg.gyro_map) {
-            // MAP refinement from the plain solution, with its rejected star images.
-            starcal_lm_problem_t mp = c->lm.prob;
-            const starcal_lm_result_t *pl = starcal_lm_result(&c->lm);
-            for (uint32_t q = 0; q < mp.n_params; ++q) {
-                mp.param[q].x0 = pl->x[q];
-            }
-            starcal_acfn_options_t mo;
-            starcal_acfn_options_default(&mo);
-            mo.sigma2_fixed = c->cfg.gyro_map_sigma2;
-            const starcal_status_t ms = starcal_acfn_init(&c->acfn, &mo, &mp, c->data.n_frames);
+            const starcal_status_t ms = map_begin(c);
             if (ms != STARCAL_OK) {
                 c->state = ST_IDLE;
                 return ms;
@@ -2041,23 +2076,7 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
         ((fcache_t *)(void *)c->fcache_store)->gen = 0;
         return STARCAL_IN_PROGRESS;
     }
-    // PH_POST
-    const starcal_lm_result_t *lr = solve_result(c);
-    prep_t p;
-    prepare(c, lr->x, &p);
-    while (c->cursor < c->data.n_frames && budget > 0) {
-        const uint32_t k = c->cursor++;
-        post_frame(c, k, &p);
-        const uint32_t cost = (uint32_t)c->data.frames[k].n_obs * (2u * REFIT_ITERS + 1u) + 1u;
-        budget = (cost >= budget) ? 0u : budget - cost;
-    }
-    if (c->cursor < c->data.n_frames) {
-        return STARCAL_IN_PROGRESS;
-    }
-    build_result(c);
-    c->state = ST_DONE;
-    c->cursor2 = 1; // result not yet consumed by accept
-    return STARCAL_OK;
+    return post_step(c, budget);
 }
 
 starcal_status_t starcal_calib_abort(starcal_calib_t *c)
