@@ -52,12 +52,8 @@ endforeach()
 # (3-13x their release time); the release build runs them in the default set, and the
 # sanitizers keep covering the same code through the unit, robustness and fuzz tests.
 # In host-debug they are in the long set: ctest --test-dir build/host-debug -L long.
+include(StarcalTestLabels)
 if(STARCAL_SANITIZE)
-  foreach(t IN ITEMS test_real_calibrate test_calibrate_cli test_centroid_stats
+  starcal_label_long(test_real_calibrate test_calibrate_cli test_centroid_stats
                      test_catalog_hip2 test_calib_ceres test_sim_gyro)
-    if(TEST ${t})
-      get_test_property(${t} LABELS sc_labels)
-      set_tests_properties(${t} PROPERTIES LABELS "${sc_labels};long")
-    endif()
-  endforeach()
 endif()

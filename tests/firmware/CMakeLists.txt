@@ -94,11 +94,7 @@ endforeach()
 # (bench_identify_fw 131 s, fw_test_identify 66 s against 12 s and 6 s on the M7) and
 # repeat what the M7 runs check (the same C; the golden test holds M4F numerics to the
 # host). They move to the long set on the M4F only: ctest --test-dir build/m4f -L long.
+include(StarcalTestLabels)
 if(STARCAL_FW_TIMEOUT_SCALE GREATER 1)
-  foreach(t IN ITEMS bench_identify_fw fw_test_identify)
-    if(TEST ${t})
-      get_test_property(${t} LABELS sc_labels)
-      set_tests_properties(${t} PROPERTIES LABELS "${sc_labels};long")
-    endif()
-  endforeach()
+  starcal_label_long(bench_identify_fw fw_test_identify)
 endif()
