@@ -82,17 +82,61 @@ def qconj(q):
 
 
 def rot(q):
-    """R(q) = C_SI of CONVENTIONS §2 (Hamilton, passive: v_S = R v_I)."""
+    """R(q) = (w^2 - |r|^2) E + 2 r r^T + 2 w [r x] of CONVENTIONS §2; R(q_SI) = C_SI,
+    v_S = C_SI v_I. (Until 2026-12 this helper returned the transpose, C_IS: the error
+    vector below was then expressed in I, and its test against the S-frame covariance
+    mixed the weakly determined roll about +Z_S into the well determined axes.)"""
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)],
-                     [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)],
-                     [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def err_vec(q_est, q_ref):
-    """Rotation vector of C_est C_ref^T [rad] (small), in S."""
+    """Error rotation vector dtheta [rad] (small) in S: C_est = exp([dtheta x]) C_ref, i.e.
+    [dtheta x] ~ C_est C_ref^T - E (the attitude covariance's convention, docs/identify.md)."""
     e = rot(q_est) @ rot(q_ref).T
-    return 0.5 * np.array([e[1, 2] - e[2, 1], e[2, 0] - e[0, 2], e[0, 1] - e[1, 0]])
+    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
+
+
+def q_from_rot(c):
+    """Unit quaternion q (qw >= 0) with rot(q) = c (c a proper rotation, trace > -1)."""
+    w = 0.5 * math.sqrt(max(0.0, 1.0 + np.trace(c)))
+    return np.array([w, (c[2, 1] - c[1, 2]) / (4 * w), (c[0, 2] - c[2, 0]) / (4 * w),
+                     (c[1, 0] - c[0, 1]) / (4 * w)])
+
+
+def wahba_svd(b_s, r_i):
+    """C_SI minimising sum |b - C r|^2 over unit vectors (Markley's SVD solution of Wahba's
+    problem, equal weights): B = sum b r^T = U S V^T, C = U diag(1, 1, det U det V) V^T."""
+    u, _, vt = np.linalg.svd(np.einsum("ni,nj->ij", b_s, r_i))
+    return u @ np.diag([1.0, 1.0, np.linalg.det(u) * np.linalg.det(vt)]) @ vt
+
+
+def wcs_pix_to_dir(cards, u, v):
+    """Sky unit vectors (I) of 0-based pixels (u, v) through a TAN-SIP WCS (FITS paper II and
+    the SIP convention, Shupe et al. 2005): p = pixel + 1 - CRPIX; p' = p + A/B(p);
+    (xi, eta) = CD p' [deg] are the gnomonic coordinates towards east and north about CRVAL
+    (LONPOLE 180); direction = normalise(c + xi e_east + eta e_north)."""
+    if not cards["CTYPE1"].startswith("RA---TAN") or float(cards.get("LONPOLE", 180)) != 180.0:
+        raise ValueError("only TAN(-SIP) with LONPOLE 180 is handled")
+    p1 = np.asarray(u, float) + 1.0 - float(cards["CRPIX1"])
+    p2 = np.asarray(v, float) + 1.0 - float(cards["CRPIX2"])
+    f1, f2 = p1.copy(), p2.copy()
+    for key, val in cards.items():
+        for prefix, out in (("A_", f1), ("B_", f2)):
+            if key.startswith(prefix) and key.count("_") == 2 and "ORDER" not in key:
+                i, j = (int(t) for t in key[2:].split("_"))
+                out += float(val) * p1 ** i * p2 ** j
+    d2r = math.pi / 180.0
+    xi = d2r * (float(cards["CD1_1"]) * f1 + float(cards["CD1_2"]) * f2)
+    eta = d2r * (float(cards["CD2_1"]) * f1 + float(cards["CD2_2"]) * f2)
+    a, d = d2r * float(cards["CRVAL1"]), d2r * float(cards["CRVAL2"])
+    c = np.array([math.cos(d) * math.cos(a), math.cos(d) * math.sin(a), math.sin(d)])
+    east = np.array([-math.sin(a), math.cos(a), 0.0])
+    north = np.array([-math.sin(d) * math.cos(a), -math.sin(d) * math.sin(a), math.cos(d)])
+    s = c[None, :] + np.outer(xi, east) + np.outer(eta, north)
+    return s / np.linalg.norm(s, axis=1, keepdims=True)
 
 
 def unproject_pinhole(u, v, sensor):
@@ -131,6 +175,7 @@ def check_identify(name, ds, work, exe):
     matches = read_csv(os.path.join(work, "identify", "matches.csv"))
     refs = read_csv(os.path.join(ds, "reference.csv"))
     n_ok = 0
+    n_ok_csv = 0
     for ref in refs:
         fr = int(ref["frame"])
         a = atts.get(fr)
@@ -138,27 +183,43 @@ def check_identify(name, ds, work, exe):
             check_id(False, f"{name}: frame {fr} identified")
             continue
         q_est = np.array([float(a[k]) for k in ("qw", "qx", "qy", "qz")])
-        q_ref = np.array([float(ref[k]) for k in ("qw", "qx", "qy", "qz")])
-        d = err_vec(q_est, q_ref)
-        dirs = [unproject_pinhole(float(m["u_px"]), float(m["v_px"]), sensor)
-                for m in matches if int(m["frame"]) == fr]
+        q_csv = np.array([float(ref[k]) for k in ("qw", "qx", "qy", "qz")])
+        uv = np.array([(float(m["u_px"]), float(m["v_px"])) for m in matches
+                       if int(m["frame"]) == fr])
+        dirs = [unproject_pinhole(u, v, sensor) for u, v in uv]
+        # The reference attitude like for like: the reference WCS's sky directions of the
+        # same spots, fitted with the same pinhole camera (sensor.json) that identify reports
+        # with (issue #6: "the attitude that the correct identification gives with the same,
+        # uncalibrated camera model"). reference.csv's q_SI instead takes +X_S along the
+        # WCS's u axis at the centre pixel; where CD is skewed or the SIP terms shear there
+        # (may8 frame 4: CD columns 16' off perpendicular) that axis is up to 9' in roll from
+        # any orthogonal fit of the same stars (benchmarks/real/RESULTS.md). Both are printed;
+        # the goal is checked on the like-for-like one.
+        wcs = read_wcs(os.path.join(ds, ref["wcs_file"]))
+        q_ref = q_from_rot(wahba_svd(np.array(dirs), wcs_pix_to_dir(wcs, uv[:, 0], uv[:, 1])))
         # The frame's geometry: its matched stars with the reference fit's residual as the
         # per-axis noise (the reference is itself a fit at that level).
         # granasat's reference has no residual (no matched list): REF_SIGMA_UNKNOWN_PX.
         rr = float(ref["resid_rms_px"])
         sigma_px = max(rr, 0.3) if math.isfinite(rr) else REF_SIGMA_UNKNOWN_PX
         cov = geometry_cov(dirs, sigma_px, f_px)
-        mahal = math.sqrt(float(d @ np.linalg.solve(cov, d)))
-        ang_arcmin = np.linalg.norm(d) * RAD2ARCSEC / 60.0
-        cross = math.hypot(d[0], d[1]) * RAD2ARCSEC
-        roll = abs(d[2]) * RAD2ARCSEC
-        good = ang_arcmin <= ATT_FLOOR_ARCMIN or mahal <= ATT_SIGMA
-        n_ok += good
-        check_id(good, f"{name}: frame {fr} n_matched {a['n_matched']} attitude error "
-              f"{ang_arcmin:.3f}' (cross-boresight {cross:.1f}\", roll {roll:.1f}\") = "
-              f"{mahal:.2f} sigma of its geometry")
+        res = {}
+        for tag, q in (("wcs", q_ref), ("csv", q_csv)):
+            d = err_vec(q_est, q)
+            mahal = math.sqrt(float(d @ np.linalg.solve(cov, d)))
+            ang_arcmin = np.linalg.norm(d) * RAD2ARCSEC / 60.0
+            res[tag] = (ang_arcmin <= ATT_FLOOR_ARCMIN or mahal <= ATT_SIGMA,
+                        f"{ang_arcmin:.3f}' (cross-boresight {math.hypot(d[0], d[1]) * RAD2ARCSEC:.1f}\", "
+                        f"roll {abs(d[2]) * RAD2ARCSEC:.1f}\") = {mahal:.2f} sigma of its geometry")
+        n_ok += res["wcs"][0]
+        n_ok_csv += res["csv"][0]
+        check_id(res["wcs"][0], f"{name}: frame {fr} n_matched {a['n_matched']} attitude error "
+                 f"vs the reference WCS (same spots, same camera) {res['wcs'][1]}")
+        print(f"info {'ok' if res['csv'][0] else 'FAIL'}: {name}: frame {fr} vs reference.csv "
+              f"q_SI {res['csv'][1]}")
     print(f"RESULT identify {name}: {n_ok}/{len(refs)} reference frames identified within "
-          f"max(1', 5 sigma); {sum(1 for r in atts.values() if r['status'] == 'ok')}/"
+          f"max(1', 5 sigma) of the reference WCS ({n_ok_csv}/{len(refs)} of reference.csv's "
+          f"q_SI); {sum(1 for r in atts.values() if r['status'] == 'ok')}/"
           f"{len(atts)} frames solved in all")
     return copy
 
