@@ -17,7 +17,7 @@ result.
 Usage: test_real_images.py STARCAL_BIN TIFF_TOOL REAL_DATA_DIR SCRATCH_DIR MODE [DATASET...]
 MODE identify: only the identification goals count (rate and attitude error per frame);
 MODE calibrate: the BA plate scale, the plots and the TIFF path count (identification
-numbers are printed but not checked).
+numbers are printed but not checked); MODE calibrate-no-tiff: the same without the TIFF path.
 Prints one line of numbers per check (collected into benchmarks/real/RESULTS.md).
 """
 import csv
@@ -363,6 +363,9 @@ def main():
     exe, tiff_tool, data, scratch, mode = sys.argv[1:6]
     names = sys.argv[6:] or DATASETS
     COUNT_IDENTIFY = mode == "identify"
+    with_tiff = mode == "calibrate"
+    if mode == "calibrate-no-tiff":
+        mode = "calibrate"
     shutil.rmtree(scratch, ignore_errors=True)
     os.makedirs(scratch)
     for name in names:
@@ -372,7 +375,7 @@ def main():
         copy = check_identify(name, ds, work, exe)
         if mode == "calibrate":
             check_calibrate(name, ds, copy, work, exe)
-    if mode == "calibrate":
+    if with_tiff:
         check_tiff(os.path.join(data, TIFF_DATASET), os.path.join(scratch, "tiff"),
                    exe, tiff_tool)
     print(f"{len(failures)} failure(s)")

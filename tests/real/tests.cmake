@@ -2,25 +2,32 @@
 #  test_real_calibrate: BA plate scale vs the reference WCS scale (like for like, 0.5 %),
 #    residual plots written, and a 16-bit TIFF frame read through the full path;
 #  test_real_identify: lost-in-space on every reference frame with the attitude within
-#    max(1', 5 sigma) of reference.csv (issue #9; not all frames meet it yet, see
+#    max(1', 5 sigma) of the reference WCS like for like (its directions of the same
+#    spots, fitted with the sensor.json camera; issue #9; not all frames meet it yet, see
 #    benchmarks/real/RESULTS.md), label "long" so the default set stays green.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 add_executable(real_png_to_tiff16 ${CMAKE_CURRENT_LIST_DIR}/real_png_to_tiff16.cpp)
 target_link_libraries(real_png_to_tiff16 PRIVATE opencv_core opencv_imgcodecs)
 starcal_host_warnings(real_png_to_tiff16)
-# feb16 is left out of test_real_calibrate since the merge of main's identify (photometric
-# check): only 1 of its 6 frames is identified, too few for a BA (RESULTS.md). It stays in
-# test_real_identify.
+# feb16 has its own entry (test_real_calibrate_feb16) so that each stays well under a
+# minute; it was out while the photometric check left only 1 of its 6 frames identified
+# (5 of 6 since the check adapts to the frame's flux scatter, benchmarks/real/RESULTS.md).
 add_test(NAME test_real_calibrate
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_LIST_DIR}/test_real_images.py
           $<TARGET_FILE:starcal_cli> $<TARGET_FILE:real_png_to_tiff16>
           ${CMAKE_CURRENT_LIST_DIR}/../data/real ${CMAKE_CURRENT_BINARY_DIR}/real_calibrate
           calibrate granasat openstartracker_may8_0.1sec_gain40)
+add_test(NAME test_real_calibrate_feb16
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_LIST_DIR}/test_real_images.py
+          $<TARGET_FILE:starcal_cli> $<TARGET_FILE:real_png_to_tiff16>
+          ${CMAKE_CURRENT_LIST_DIR}/../data/real ${CMAKE_CURRENT_BINARY_DIR}/real_calibrate_feb16
+          calibrate-no-tiff openstartracker_feb16)
 add_test(NAME test_real_identify
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_LIST_DIR}/test_real_images.py
           $<TARGET_FILE:starcal_cli> $<TARGET_FILE:real_png_to_tiff16>
           ${CMAKE_CURRENT_LIST_DIR}/../data/real ${CMAKE_CURRENT_BINARY_DIR}/real_identify
           identify)
-set_tests_properties(test_real_calibrate PROPERTIES LABELS "cli;real;integration" TIMEOUT 900)
+set_tests_properties(test_real_calibrate test_real_calibrate_feb16 PROPERTIES
+  LABELS "cli;real;integration" TIMEOUT 900)
 set_tests_properties(test_real_identify PROPERTIES LABELS "cli;real;integration;long" TIMEOUT 900)
