@@ -50,6 +50,9 @@ const char *kHelp =
     "  --arw DEG_RTH           override sensor.json gyro.arw_deg_rth\n"
     "  --bias-sigma DEG_H      override sensor.json gyro.bias_deg_h\n"
     "  --estimate-bias         ACFCM: estimate the gyro bias (prior σ bias-sigma)\n"
+    "  --photometric-tol-mag X identification drops a match more than X mag off the\n"
+    "                          frame's flux-magnitude relation (default 1; 0: off, for\n"
+    "                          images whose fluxes do not follow magnitudes)\n"
     "  --no-plots              skip the PNG plots\n"
     "  --quiet                 no progress, no summary\n"
     "  --json                  print report.json on stdout instead of the summary\n\n"
@@ -62,6 +65,7 @@ struct Args {
     std::string dataset, out, method = "acfcm", mounting = "estimate", catalog;
     double prior_arcsec = 10.0;
     double arw_deg_rth = -1.0, bias_deg_h = -1.0;
+    double photometric_tol_mag = -1.0;  // < 0: the library's default
     bool estimate_bias = false, plots = true, quiet = false, json = false;
 };
 
@@ -103,6 +107,11 @@ Args parse_args(const std::vector<std::string> &args)
             a.arw_deg_rth = parse_number(s, value());
         } else if (s == "--bias-sigma") {
             a.bias_deg_h = parse_number(s, value());
+        } else if (s == "--photometric-tol-mag") {
+            a.photometric_tol_mag = parse_number(s, value());
+            if (!(a.photometric_tol_mag >= 0.0 && a.photometric_tol_mag <= 10.0)) {
+                usage_error("--photometric-tol-mag: expected a magnitude in 0..10");
+            }
         } else if (s == "--estimate-bias") {
             a.estimate_bias = true;
         } else if (s == "--no-plots") {
@@ -287,6 +296,7 @@ Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t
     cfg.has_gyro = has_gyro ? 1u : 0u;
     const double sigma_c = sj.centroid_sigma_px.value_or(0.1);
     cfg.identify.centroid_sigma_px = std::clamp(sigma_c, 0.05, 5.0);
+    if (a.photometric_tol_mag >= 0.0) cfg.identify.photometric_tol_mag = a.photometric_tol_mag;
     double arw_rad_rts = 0.0, bias_sig_rad_s = 0.0;
     if (sj.gyro) {
         const double arw = a.arw_deg_rth >= 0 ? a.arw_deg_rth : sj.gyro->arw_deg_rth;

@@ -30,7 +30,7 @@ namespace {
 
 const char *kUsage =
     "usage: starcal identify DATASET [--out DIR] [--catalog FILE] [--lis]\n"
-    "                        [--mounting-tol-deg DEG]\n"
+    "                        [--mounting-tol-deg DEG] [--photometric-tol-mag MAG]\n"
     "\n"
     "Identifies the stars of every frame of DATASET (sensor.json, frames.csv,\n"
     "centroids.csv; gyro.csv or gyro_inc.csv optional) and writes\n"
@@ -48,6 +48,10 @@ const char *kUsage =
     "  --lis                 lost-in-space on every frame even when a gyro is present\n"
     "  --mounting-tol-deg X  1-sigma uncertainty of the sensor.json mounting used to\n"
     "                        widen the tracking gate [deg], default 10\n"
+    "  --photometric-tol-mag X  a match whose flux is more than X mag off the frame's\n"
+    "                        flux-magnitude relation is dropped, default 1; 0 turns the\n"
+    "                        check off (images whose fluxes do not follow magnitudes:\n"
+    "                        background-subtracted and clipped, saturated)\n"
     "\n"
     "example:\n"
     "  starcal identify /work/shared/samples/paper_sample --out out/paper_id\n"
@@ -136,15 +140,21 @@ int run(const std::vector<std::string> &args)
     std::string dir, out_dir, catalog_path;
     bool force_lis = false;
     double mount_tol_deg = 10.0;
+    double phot_tol_mag = -1.0;  // < 0: the library's default
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string &a = args[i];
-        if (a == "--out" || a == "--catalog" || a == "--mounting-tol-deg") {
+        if (a == "--out" || a == "--catalog" || a == "--mounting-tol-deg" ||
+            a == "--photometric-tol-mag") {
             if (i + 1 >= args.size()) return bad(a + " needs a value");
             const std::string &v = args[++i];
             if (a == "--out") {
                 out_dir = v;
             } else if (a == "--catalog") {
                 catalog_path = v;
+            } else if (a == "--photometric-tol-mag") {
+                if (!parse_double(v, phot_tol_mag) || phot_tol_mag < 0.0 || phot_tol_mag > 10.0) {
+                    return bad("--photometric-tol-mag: '" + v + "' is not a magnitude in 0..10");
+                }
             } else if (!parse_double(v, mount_tol_deg) || mount_tol_deg < 0.0 ||
                        mount_tol_deg > 90.0) {
                 return bad("--mounting-tol-deg: '" + v + "' is not an angle in 0..90");
@@ -222,6 +232,7 @@ int run(const std::vector<std::string> &args)
     if (sensor.centroid_sigma_px && *sensor.centroid_sigma_px > 0.0) {
         cfg.centroid_sigma_px = *sensor.centroid_sigma_px;
     }
+    if (phot_tol_mag >= 0.0) cfg.photometric_tol_mag = phot_tol_mag;
     auto ctx = std::make_unique<starcal_identify_t>();
     st = starcal_identify_init(ctx.get(), &cfg, &sky);
     if (st != STARCAL_OK) {

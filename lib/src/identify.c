@@ -32,10 +32,6 @@
 // wider than this cannot tell spots apart and the candidate is matched star by star only
 // where unambiguous.
 #define GATE_MAX_FRACTION 0.25
-// The photometric check runs only where the matches' robust scatter about the frame's
-// flux-magnitude relation (1.4826 MAD) is at most photometric_tol_mag / this: 3 sigma of
-// the true matches inside the tolerance (docs/identify.md, step 6).
-#define PHOT_MAX_SCATTER_SIGMAS 3.0
 
 #define CM3(m) ((const double(*)[3])(m))
 
@@ -730,10 +726,8 @@ static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
 // Photometric consistency of the matches: with the zero point z = median over matches of
 // (log10 flux + 0.4 m) (flux proportional to 10^(-0.4 m)), a match whose own value is more
 // than 0.4 photometric_tol_mag from z is removed. Off when the tolerance is 0, the sky
-// has no magnitudes, fewer than 5 matches have a positive flux (the median would not
-// be robust), or the matches' robust scatter about z exceeds the tolerance /
-// PHOT_MAX_SCATTER_SIGMAS (the frame's fluxes do not follow the relation closely enough to
-// single out a match). Returns a catalogue query status.
+// has no magnitudes, or fewer than 5 matches have a positive flux (the median would not
+// be robust). Returns a catalogue query status.
 static starcal_status_t photometric_filter(starcal_identify_t *ctx)
 {
     if (!(ctx->cfg.photometric_tol_mag > 0.0) || ctx->sky.mag == NULL) {
@@ -771,25 +765,6 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
     const double med = (n % 2) ? ctx->zp_sorted[n / 2]
                                : 0.5 * (ctx->zp_sorted[n / 2 - 1] + ctx->zp_sorted[n / 2]);
     const double tol = 0.4 * ctx->cfg.photometric_tol_mag;
-    // The frame's own scatter about the relation, robustly: 1.4826 MAD (the normal
-    // sigma of the median absolute deviation). The check can only tell an outlier when the
-    // true matches lie well inside the tolerance (tol >= PHOT_MAX_SCATTER_SIGMAS sigma);
-    // where they do not (saturated cores, background-subtracted or clipped frames,
-    // colour response: the fluxes do not follow 10^(-0.4 m)), it is skipped for the frame.
-    for (uint32_t i = 0; i < n; ++i) {
-        const double dev = fabs(ctx->zp_sorted[i] - med);
-        uint32_t j = i;
-        while (j > 0 && ctx->zp_sorted[j - 1] > dev) {
-            ctx->zp_sorted[j] = ctx->zp_sorted[j - 1];
-            --j;
-        }
-        ctx->zp_sorted[j] = dev;
-    }
-    const double mad = (n % 2) ? ctx->zp_sorted[n / 2]
-                               : 0.5 * (ctx->zp_sorted[n / 2 - 1] + ctx->zp_sorted[n / 2]);
-    if (PHOT_MAX_SCATTER_SIGMAS * 1.4826 * mad > tol) {
-        return STARCAL_OK;
-    }
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         const uint16_t sj = ctx->field[k].spot;
         if (sj != NONE16 && isfinite(ctx->field[k].zp) && fabs(ctx->field[k].zp - med) > tol) {
@@ -827,18 +802,8 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         return 0;
     }
     const double gate1 = ctx->gate_loose_px + ctx->cfg.focal_tol_rel * ctx->r_max_px;
-    const uint32_t n_loose = n;
     predict_field(ctx, gate1);
     n = match_field(ctx, gate1, 0.0, 0.0, 0.0, amb0);
-    if (n < ctx->cfg.min_matches && n_loose >= ctx->cfg.min_matches) {
-        // The wider full-field gate lost matches that the loose matching had (a second
-        // spot within it makes a star ambiguous: fragments of trailed or saturated star
-        // images lie a few pixels apart): this filter is for speed only, so go on with
-        // the loose matching of the hypothesis itself.
-        memcpy(ctx->fit_q_si, q_si, sizeof ctx->fit_q_si);
-        predict_field(ctx, gate0);
-        n = match_field(ctx, gate0, grow, cu, cv, amb0);
-    }
     if (n < ctx->cfg.min_matches) {
         return 0;
     }

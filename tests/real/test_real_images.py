@@ -39,6 +39,13 @@ RAD2ARCSEC = 206264.80624709636
 TIFF_TOL_ARCSEC = 0.01      # ... and their attitudes
 TIFF_DATASET = "openstartracker_may8_0.1sec_gain40"  # its frame 0 goes through the TIFF path
 DATASETS = ["granasat", "openstartracker_feb16", "openstartracker_may8_0.1sec_gain40"]
+# Identification options per dataset (identify and calibrate alike). feb16's images are
+# the source's processed copies (median of the set subtracted, clipped at 0, saturated
+# cores; tests/data/real/README.md): their fluxes do not follow 10^(-0.4 m) (the matched
+# stars scatter 0.7-1.7 mag about the relation), so the photometric check of the matches
+# is configured off, as a user would for such data. Deciding that from the candidate's own
+# matches was tried and admitted a wrong solution in lis10k (benchmarks/real/RESULTS.md).
+ID_OPTIONS = {"openstartracker_feb16": ["--photometric-tol-mag", "0"]}
 
 failures = []
 
@@ -168,7 +175,8 @@ def check_identify(name, ds, work, exe):
     rc, out, err = run([exe, "centroid", copy, "--out", os.path.join(work, "centroid")])
     check(rc == 0, f"{name}: centroid exits 0 ({err.strip()[:200]})")
     shutil.copy(os.path.join(work, "centroid", "centroids.csv"), copy)
-    rc, out, err = run([exe, "identify", copy, "--out", os.path.join(work, "identify")])
+    rc, out, err = run([exe, "identify", copy, "--out", os.path.join(work, "identify")] +
+                       ID_OPTIONS.get(name, []))
     print(out.strip())
     check(rc == 0, f"{name}: identify exits 0 ({err.strip()[:200]})")
     atts = {int(r["frame"]): r for r in read_csv(os.path.join(work, "identify", "attitudes.csv"))}
@@ -282,7 +290,8 @@ def check_calibrate(name, ds, copy, work, exe):
     pitch = 0.5 * (sensor["pitch_mm"][0] + sensor["pitch_mm"][1])
     refs = read_csv(os.path.join(ds, "reference.csv"))
     out = os.path.join(work, "ba")
-    rc, so, se = run([exe, "calibrate", copy, "--method", "ba", "--out", out])
+    rc, so, se = run([exe, "calibrate", copy, "--method", "ba", "--out", out] +
+                     ID_OPTIONS.get(name, []))
     print(so.strip())
     if not os.path.exists(os.path.join(out, "report.json")):
         check(False, f"{name}: calibrate --method ba wrote report.json (rc {rc}: {se.strip()[:300]})")
@@ -376,6 +385,13 @@ def main():
         if mode == "calibrate":
             check_calibrate(name, ds, copy, work, exe)
     if with_tiff:
+        ds0 = os.path.join(scratch, names[0], "dataset")
+        for cmd in (["identify", ds0, "--out", os.path.join(scratch, "bad_id")],
+                    ["calibrate", ds0, "--method", "ba", "--out", os.path.join(scratch, "bad_ba")]):
+            for v in ("-0.5", "11", "x"):
+                rc, _, err = run([exe] + cmd + ["--photometric-tol-mag", v])
+                check(rc == 2 and "photometric-tol-mag" in err,
+                      f"{cmd[0]} --photometric-tol-mag {v}: exit 2 naming the option ({rc})")
         check_tiff(os.path.join(data, TIFF_DATASET), os.path.join(scratch, "tiff"),
                    exe, tiff_tool)
     print(f"{len(failures)} failure(s)")

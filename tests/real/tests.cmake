@@ -12,7 +12,8 @@ target_link_libraries(real_png_to_tiff16 PRIVATE opencv_core opencv_imgcodecs)
 starcal_host_warnings(real_png_to_tiff16)
 # feb16 has its own entry (test_real_calibrate_feb16) so that each stays well under a
 # minute; it was out while the photometric check left only 1 of its 6 frames identified
-# (5 of 6 since the check adapts to the frame's flux scatter, benchmarks/real/RESULTS.md).
+# (5 of 6 with the check configured off for its processed images, --photometric-tol-mag 0,
+# benchmarks/real/RESULTS.md).
 add_test(NAME test_real_calibrate
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_LIST_DIR}/test_real_images.py
           $<TARGET_FILE:starcal_cli> $<TARGET_FILE:real_png_to_tiff16>
