@@ -3,9 +3,9 @@
 
 Per dataset: `starcal centroid` on the images, `starcal identify` (no gyro: every frame
 lost in space on its own) on those centroids, and the attitudes compared with the
-astrometry.net reference solutions (reference.csv q_SI: a pinhole camera with the
-sensor.json focal length and principal point at the detector centre, the same model the
-identification reports with). Then `starcal calibrate --method ba` over all frames of the
+astrometry.net reference solutions like for like: the reference WCS's directions of the
+same spots fitted with the pinhole camera of sensor.json, the model the identification
+reports with (reference.csv's q_SI is printed alongside). Then `starcal calibrate --method ba` over all frames of the
 camera and its plate scale compared with the reference solutions' WCS scale, like for
 like (see benchmarks/real/RESULTS.md): the BA camera is projected onto the WCS model
 (TAN + order-2 SIP about the frame's CRPIX, linear least squares over a detector grid) and
@@ -90,9 +90,9 @@ def qconj(q):
 
 def rot(q):
     """R(q) = (w^2 - |r|^2) E + 2 r r^T + 2 w [r x] of CONVENTIONS §2; R(q_SI) = C_SI,
-    v_S = C_SI v_I. (Until 2026-12 this helper returned the transpose, C_IS: the error
-    vector below was then expressed in I, and its test against the S-frame covariance
-    mixed the weakly determined roll about +Z_S into the well determined axes.)"""
+    v_S = C_SI v_I. (An earlier version returned the transpose, C_IS: the error vector
+    below was then expressed in I, and its test against the S-frame covariance mixed the
+    weakly determined roll about +Z_S into the well determined axes.)"""
     w, x, y, z = q
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
