@@ -29,7 +29,7 @@ static uint32_t rng_u32(void)
 }
 
 // Background 120 ADU with approximately Gaussian noise (sum of four uniforms, sigma 6.7).
-static void render(double su[N_STARS], double sv[N_STARS])
+static void render_sky(void)
 {
     for (uint32_t i = 0; i < W * H; ++i) {
         const uint32_t r = rng_u32();
@@ -37,6 +37,11 @@ static void render(double su[N_STARS], double sv[N_STARS])
                           (int32_t)((r >> 16) & 0xFFu) + (int32_t)(r >> 24) - 510;
         g_frame[i] = (uint16_t)(120 + (s * 67) / 1480);
     }
+}
+
+// Stars (pixel-integrated Gaussians) and hot pixels added to the sky.
+static void render_stars(double su[N_STARS], double sv[N_STARS])
+{
     for (uint32_t k = 0; k < N_STARS; ++k) {
         su[k] = 20.0 + (double)(rng_u32() % 984u) + (double)(rng_u32() % 1000u) * 1e-3;
         sv[k] = 20.0 + (double)(rng_u32() % 984u) + (double)(rng_u32() % 1000u) * 1e-3;
@@ -86,13 +91,29 @@ int main(void)
         return 1;
     }
     static double su[N_STARS], sv[N_STARS];
-    render(su, sv);
     starcal_centroid_config_t cfg;
     starcal_centroid_config_default(&cfg);
+    const starcal_frame_view_t f = {NULL, g_frame, W, H, W, 16u};
+    // Profile of the per-pixel work: the sky alone (no regions: background statistics and
+    // the detection pass), and again with a 4x sparser background subsample (the
+    // difference is 3/4 of the background statistics' cost).
+    render_sky();
+    for (int k = 0; k < 2; ++k) {
+        cfg.sample_step_px = (uint16_t)(k == 0 ? 4u : 8u);
+        if (starcal_centroid_init(&g_ctx, &cfg) != STARCAL_OK) {
+            return 1;
+        }
+        const uint64_t i_sky = sc_icount_measure(run_centroid, (void *)&f);
+        (void)printf("sky only, background step %u: %lu instructions, %.3f per pixel, "
+                     "%u regions\n", (unsigned)cfg.sample_step_px, (unsigned long)i_sky,
+                     (double)i_sky / (double)(W * H), g_res.n_regions);
+    }
+    starcal_centroid_config_default(&cfg);
+    render_stars(su, sv);
     const starcal_centroid_method_t methods[3] = {STARCAL_CENTROID_MEAN, STARCAL_CENTROID_WINDOWED,
                                                   STARCAL_CENTROID_GAUSS_FIT};
     const char *names[3] = {"mean", "windowed", "fit"};
-    const starcal_frame_view_t f = {NULL, g_frame, W, H, W, 16u};
+    uint64_t i_mean = 0u;
     const uint64_t i_floor = sc_icount_measure(floor_loop, NULL);
     int ok = 1;
     (void)printf("frame %ux%u 16-bit, %u stars, %u hot pixels; context %lu bytes\n", W, H,
@@ -120,6 +141,12 @@ int main(void)
                      names[m], (unsigned long)i_run, (double)i_run / (double)(W * H),
                      (double)i_run / (double)i_floor, g_res.n_spots, found, N_STARS,
                      g_res.n_rejected, (double)i_run / 400e3);
+        if (m == 0) {
+            i_mean = i_run;
+        } else {
+            (void)printf("  refinement beyond the mean: %.0f instructions per spot\n",
+                         ((double)i_run - (double)i_mean) / (double)g_res.n_spots);
+        }
         if (found < N_STARS - 2u) {
             ok = 0;
         }

@@ -204,6 +204,7 @@ typedef struct starcal_centroid_ctx {
     float tile_bg[STARCAL_CENTROID_MAX_TILES];
     float tile_noise[STARCAL_CENTROID_MAX_TILES];
     uint16_t samples[STARCAL_CENTROID_MAX_TILE_SAMPLES];
+    uint16_t hist[256]; /* one-ADU histogram of a tile's samples */
     int32_t row_thr[STARCAL_CENTROID_MAX_TILES];
     int32_t row_bg[STARCAL_CENTROID_MAX_TILES];
     float row_noise[STARCAL_CENTROID_MAX_TILES];

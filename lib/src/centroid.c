@@ -172,12 +172,41 @@ static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
 DEFINE_SELECT_KTH(select_kth, uint16_t)
 DEFINE_SELECT_KTH(select_kth_f, float)
 
+// Histogram of one tile's samples: HIST_BINS one-ADU bins from a base HIST_BELOW_EST
+// below the previous tile's background (8-bit frames: from 0, covering every value).
+#define HIST_BINS 256u
+#define HIST_BELOW_EST 96
+
+// Order statistics of integer samples from their histogram: q[r] is the k[r]-th smallest
+// (0-based; k ascending), exactly what a selection on the samples gives. n_below samples
+// lie under the first bin. Returns 0 when a rank falls outside the bins.
+static int hist_ranks(const uint16_t *hist, uint32_t base, uint32_t n_below, const uint32_t k[3],
+                      uint16_t q[3])
+{
+    if (k[0] < n_below) {
+        return 0;
+    }
+    uint32_t cum = n_below;
+    uint32_t r = 0u;
+    for (uint32_t b = 0u; b < HIST_BINS && r < 3u; ++b) {
+        cum += hist[b];
+        while (r < 3u && k[r] < cum) {
+            q[r] = (uint16_t)(base + b);
+            ++r;
+        }
+    }
+    return r == 3u ? 1 : 0;
+}
+
 // Tile statistics from the subsample: median and the 15.87th / 84.13th percentiles
 // (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then two rounds
 // of 3-sigma clipping about the running centre (integer sums; mean and standard
 // deviation of the kept samples, the latter corrected for the clipping). When the lower
 // side is clipped (q16 is the minimum and median - q16 is less than half of
 // q84 - median: a sky clipped at 0 in dark 8-bit frames) the noise is q84 - median.
+// The order statistics and clipped sums come from a histogram of the samples when they
+// fall in its bins (the usual case: a sky within -96..+159 ADU of the previous tile's),
+// else from quickselect and a pass over the samples; both give identical results.
 static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
 {
     const starcal_frame_view_t *f = &ctx->frame;
@@ -189,6 +218,16 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     const uint32_t y1 = (y0 + t < f->height_px) ? y0 + t : f->height_px;
     const uint32_t offx = (s / 2u < x1 - x0) ? s / 2u : 0u;
     const uint32_t offy = (s / 2u < y1 - y0) ? s / 2u : 0u;
+    const uint32_t it = ty * ctx->tiles_x + tx;
+    uint32_t base = 0u;
+    if (f->data16 != NULL) {
+        const float est = it > 0u ? ctx->tile_bg[it - 1u] : (float)px_at(f, x0 + offx, y0 + offy);
+        const float b = est - (float)HIST_BELOW_EST;
+        base = b <= 0.0f ? 0u : (b >= (float)(65536u - HIST_BINS) ? 65536u - HIST_BINS : (uint32_t)b);
+    }
+    uint16_t *hist = ctx->hist;
+    memset(hist, 0, sizeof ctx->hist);
+    uint32_t n_below = 0u;
     uint32_t n = 0u;
     uint16_t vmin = 0xFFFFu;
     uint16_t *smp = ctx->samples;
@@ -198,25 +237,42 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
             for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
                 smp[n] = f->data8[row + x];
                 vmin = smp[n] < vmin ? smp[n] : vmin;
+                ++hist[smp[n]];
                 ++n;
             }
         } else {
             for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
-                smp[n] = f->data16[row + x];
-                vmin = smp[n] < vmin ? smp[n] : vmin;
+                const uint16_t v = f->data16[row + x];
+                smp[n] = v;
+                vmin = v < vmin ? v : vmin;
+                const uint32_t d = (uint32_t)v - base;
+                if (d < HIST_BINS) {
+                    ++hist[d];
+                } else if (v < base) {
+                    ++n_below;
+                }
                 ++n;
             }
         }
     }
     STARCAL_ASSERT(n > 0u);
-    // After the median select, [0, n/2) <= median <= (n/2, n): the other percentiles
-    // are selected within one half each.
     const uint32_t km = n / 2u;
-    const uint16_t med = select_kth(smp, n, km);
     const uint32_t k16 = (uint32_t)(((uint64_t)n * 1587u) / 10000u);
     const uint32_t k84 = (uint32_t)(((uint64_t)n * 8413u) / 10000u);
-    const uint16_t q16 = (k16 < km) ? select_kth(smp, km, k16) : med;
-    const uint16_t q84 = (k84 > km) ? select_kth(smp + km + 1u, n - km - 1u, k84 - km - 1u) : med;
+    const uint32_t ranks[3] = {k16, km, k84};
+    uint16_t qs[3];
+    uint16_t med, q16, q84;
+    if (hist_ranks(hist, base, n_below, ranks, qs)) {
+        q16 = qs[0];
+        med = qs[1];
+        q84 = qs[2];
+    } else {
+        // After the median select, [0, n/2) <= median <= (n/2, n): the other
+        // percentiles are selected within one half each.
+        med = select_kth(smp, n, km);
+        q16 = (k16 < km) ? select_kth(smp, km, k16) : med;
+        q84 = (k84 > km) ? select_kth(smp + km + 1u, n - km - 1u, k84 - km - 1u) : med;
+    }
     const float floor_sigma = ctx->cfg.min_noise_adu;
     const float upper = (float)(q84 - med), lower = (float)(med - q16);
     float c = (float)med;
@@ -232,12 +288,21 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
         uint32_t s1 = 0u;
         uint64_t s2 = 0u;
         uint32_t m = 0u;
-        for (uint32_t i = 0u; i < n; ++i) {
-            const uint32_t v = smp[i];
-            if (v >= lo && v <= hi) {
-                s1 += v;
-                s2 += (uint64_t)v * v;
-                ++m;
+        if (lo >= base && hi < base + HIST_BINS) {
+            for (uint32_t v = lo; v <= hi; ++v) {
+                const uint32_t cnt = hist[v - base];
+                s1 += cnt * v;
+                s2 += (uint64_t)(cnt * v) * v;
+                m += cnt;
+            }
+        } else {
+            for (uint32_t i = 0u; i < n; ++i) {
+                const uint32_t v = smp[i];
+                if (v >= lo && v <= hi) {
+                    s1 += v;
+                    s2 += (uint64_t)v * v;
+                    ++m;
+                }
             }
         }
         if (m == 0u) {
@@ -257,8 +322,8 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     if (q16 == vmin && lower < 0.5f * upper && sig < upper) {
         sig = upper;
     }
-    ctx->tile_bg[ty * ctx->tiles_x + tx] = c;
-    ctx->tile_noise[ty * ctx->tiles_x + tx] = sig;
+    ctx->tile_bg[it] = c;
+    ctx->tile_noise[it] = sig;
 }
 
 // Centre coordinate of tile index i along an axis of length len with tile side t.
@@ -800,10 +865,63 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
     rs->pi = 0u;
 }
 
+// Word-parallel skip over off-pixels (SIMD within a register, Warren, Hacker's Delight
+// 2nd ed. §6-1): with lanes of L bits (L = 8 or 16) and 0 <= thr < 2^(L-1), a lane value
+// a is above thr exactly when the lane's top bit is set in a | (a + c), c = 2^(L-1)-1-thr:
+// for a < 2^(L-1) the sum stays below 2^L (no carry leaves the lane) and has its top bit
+// iff a >= thr + 1; a >= 2^(L-1) sets the top bit of a itself. A carry into the next lane
+// only comes from a lane that is on, so the word test is exactly "some lane above thr",
+// whatever the byte order. Returns the start of the first 16-pixel block in [x, xe)
+// holding an on-pixel (or where fewer than 16 remain); the scalar loop takes it from
+// there. Thresholds outside the lane range leave x unchanged (scalar path only).
+#define SKIP_BLOCK_PX 16u
+static uint32_t skip_off16(const uint16_t *row, uint32_t x, uint32_t xe, int32_t thr)
+{
+    if (thr < 0 || thr > 0x7FFF) {
+        return x;
+    }
+    const uint32_t c = (uint32_t)(0x7FFF - thr) * 0x00010001u;
+    while (x + SKIP_BLOCK_PX <= xe) {
+        uint32_t m = 0u;
+        for (uint32_t k = 0u; k < SKIP_BLOCK_PX; k += 2u) {
+            uint32_t wv;
+            memcpy(&wv, row + x + k, sizeof wv);
+            m |= wv | (wv + c);
+        }
+        if ((m & 0x80008000u) != 0u) {
+            break;
+        }
+        x += SKIP_BLOCK_PX;
+    }
+    return x;
+}
+
+static uint32_t skip_off8(const uint8_t *row, uint32_t x, uint32_t xe, int32_t thr)
+{
+    if (thr < 0 || thr > 0x7F) {
+        return x;
+    }
+    const uint32_t c = (uint32_t)(0x7F - thr) * 0x01010101u;
+    while (x + SKIP_BLOCK_PX <= xe) {
+        uint32_t m = 0u;
+        for (uint32_t k = 0u; k < SKIP_BLOCK_PX; k += 4u) {
+            uint32_t wv;
+            memcpy(&wv, row + x + k, sizeof wv);
+            m |= wv | (wv + c);
+        }
+        if ((m & 0x80808080u) != 0u) {
+            break;
+        }
+        x += SKIP_BLOCK_PX;
+    }
+    return x;
+}
+
 // The pixel scan of one row for either pixel type. Pixels are compared against the
 // integer threshold of their tile column; the off-pixel stretch between runs is skipped
-// 8 pixels per step (compare and branch only), and only on-pixels do any further work.
-#define SCAN_ROW_BODY(PIX)                                                               \
+// 16 pixels per step by SKIP (word-parallel compare), then 8 per step (compare and
+// branch only), and only on-pixels do any further work.
+#define SCAN_ROW_BODY(PIX, SKIP)                                                         \
     do {                                                                                 \
         uint32_t x = 0u;                                                                 \
         int in_run = 0;                                                                  \
@@ -815,6 +933,7 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
             const uint32_t xe = (tx + 1u) * t < w ? (tx + 1u) * t : w;                  \
             while (x < xe) {                                                             \
                 if (!in_run) {                                                           \
+                    x = SKIP((PIX), x, xe, thr);                                         \
                     while (x + 8u <= xe && (int32_t)(PIX)[x] <= thr &&                   \
                            (int32_t)(PIX)[x + 1u] <= thr && (int32_t)(PIX)[x + 2u] <= thr && \
                            (int32_t)(PIX)[x + 3u] <= thr && (int32_t)(PIX)[x + 4u] <= thr && \
@@ -884,10 +1003,10 @@ static void extract_regions(starcal_centroid_ctx_t *ctx)
         row_levels(ctx, y);
         if (f->data8 != NULL) {
             const uint8_t *row = f->data8 + (size_t)y * f->stride_px;
-            SCAN_ROW_BODY(row);
+            SCAN_ROW_BODY(row, skip_off8);
         } else {
             const uint16_t *row = f->data16 + (size_t)y * f->stride_px;
-            SCAN_ROW_BODY(row);
+            SCAN_ROW_BODY(row, skip_off16);
         }
         end_row(ctx, &rs, y, 0);
     }
