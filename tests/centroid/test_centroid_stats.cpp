@@ -1,7 +1,10 @@
 // Statistics of lib/centroid on simulated frames (issue #5, "What the tests must show"):
 // PSF sigma 0.6-1.5 px, SNR 10-200 (SNR = F/sqrt(F + 4 pi sigma^2 (B + R^2))). Against the
-// truth and against the Cramér–Rao bound computed here from the Fisher information of a
-// pixel-integrated Gaussian PSF; side by side with OpenCV (threshold +
+// truth and against the Cramér–Rao bound computed per star from the Fisher information of
+// a pixel-integrated Gaussian PSF with Poisson + read-noise variance and centre, flux,
+// width and background unknown (csim::crb; checked against a brute-force Eigen Fisher
+// matrix in test_centroid_crb; derivation and why the issue's quoted 0.015 / 0.023 px
+// are not the bound at SNR 50: docs/centroid.md); side by side with OpenCV (threshold +
 // connectedComponentsWithStats + moments) on the same frames. Gates, for SNR >= 50 and
 // sigma >= 0.8 px: >= 99 % found, RMS per axis <= 1.2x bound, |bias| <= 0.005 px (also the
 // noise-free pixel-phase S-curve), at least as complete and as accurate as OpenCV; a
