@@ -38,6 +38,10 @@
 extern "C" {
 #endif
 
+/** @cond INTERNAL: nodes of the Gauss fit's erf table (x = 0, 1/32, ..., 6). */
+#define STARCAL_CENTROID_ERF_NODES 193
+/** @endcond */
+
 /** Sub-pixel method used for the reported position of a spot. */
 typedef enum starcal_centroid_method {
     STARCAL_CENTROID_MEAN = 0,     /**< thresholded intensity-weighted mean (baseline) */
@@ -226,6 +230,8 @@ typedef struct starcal_centroid_ctx {
     double ax_ds[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_t[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     float wgt[(2 * STARCAL_CENTROID_MAX_FIT_HALF + 1) * (2 * STARCAL_CENTROID_MAX_FIT_HALF + 1)];
+    /* erf and h erf' at x = m h, h = 1/32, x in [0, 6] (Gauss fit; filled by _init) */
+    double erf_tab[2 * STARCAL_CENTROID_ERF_NODES];
     uint8_t have_result;
 } starcal_centroid_ctx_t;
 

@@ -22,12 +22,16 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 #define CLIP_ROUNDS 1
 #define SQRT2 1.4142135623730951
 #define INV_SQRT_2PI 0.3989422804014327
+#define INV_SQRT_PI 0.5641895835477563
 // Gauss fit: bounds, iteration limits and the convergence step [px].
 #define FIT_MAX_ITER 30
 #define FIT_MAX_TRIES 8
 #define FIT_STEP_TOL_PX 1e-3
 #define FIT_SIGMA_MIN_PX 0.2
 #define FIT_SIGMA_MAX_PX 8.0
+// erf table of the Gauss fit: nodes every 1/ERF_TAB_PER_UNIT on [0, ERF_TAB_MAX].
+#define ERF_TAB_PER_UNIT 32u
+#define ERF_TAB_MAX 6.0
 #define WIN_MAX_ITER 30
 #define WIN_STEP_TOL_PX2 1e-10
 #define BLEND_MIN_SEP_PX 2
@@ -104,6 +108,12 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
     }
     memset(ctx, 0, sizeof *ctx);
     ctx->cfg = *cfg;
+    // erf and h erf'(x) = h 2/sqrt(pi) exp(-x^2) at the nodes of erf_tab().
+    for (uint32_t m = 0u; m < STARCAL_CENTROID_ERF_NODES; ++m) {
+        const double x = (double)m / (double)ERF_TAB_PER_UNIT;
+        ctx->erf_tab[2u * m] = erf(x);
+        ctx->erf_tab[2u * m + 1u] = 2.0 * INV_SQRT_PI * exp(-x * x) / (double)ERF_TAB_PER_UNIT;
+    }
     ctx->magic = CTX_MAGIC;
     return STARCAL_OK;
 }
@@ -1045,31 +1055,73 @@ static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int
     }
 }
 
+// erf from the context's table (filled by starcal_centroid_init): nodes x_m = m h,
+// h = 1/ERF_TAB_PER_UNIT on [0, ERF_TAB_MAX], holding erf(x_m) and h erf'(x_m); cubic
+// Hermite interpolation between nodes, error <= h^4/384 max|erf^(4)| = 4.4 h^4/384
+// = 1.1e-8 (Burden & Faires, Numerical Analysis, Thm. 3.9); odd symmetry below 0,
+// +-1 beyond ERF_TAB_MAX (1 - erf(6) = 2e-17).
+static double erf_tab(const double *tab, double u)
+{
+    const double x = u < 0.0 ? -u : u;
+    if (!(x < ERF_TAB_MAX)) {
+        return u < 0.0 ? -1.0 : 1.0;
+    }
+    const double t = x * (double)ERF_TAB_PER_UNIT;
+    const uint32_t m = (uint32_t)t;
+    const double f = t - (double)m;
+    const double *q = tab + 2u * m;
+    const double y0 = q[0], d0 = q[1], y1 = q[2], d1 = q[3];
+    const double c2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
+    const double c3 = 2.0 * (y0 - y1) + d0 + d1;
+    const double v = y0 + f * (d0 + f * (c2 + f * c3));
+    return u < 0.0 ? -v : v;
+}
+
 // Pixel-integrated Gaussian along one axis (the PSF is separable):
 //   E_i = 1/2 [erf((i + 1/2 - c)/(sqrt2 s)) - erf((i - 1/2 - c)/(sqrt2 s))]
 //   dE_i/dc = phi(i - 1/2 - c) - phi(i + 1/2 - c),  phi(t) = exp(-t^2/(2 s^2))/(sqrt(2 pi) s)
 //   dE_i/ds = -[(i + 1/2 - c) phi(i + 1/2 - c) - (i - 1/2 - c) phi(i - 1/2 - c)] / s
-static void axis_terms(double c, double s, int32_t start, uint32_t n, double *e, double *dc,
-                       double *ds)
+// The Gaussian at the n + 1 pixel edges t_m = t_0 + m by recurrence from the edge m0
+// nearest the centre outwards: g(t + 1) = g(t) r, then r <- r q, with
+// r = exp(-(2t + 1) a), q = exp(-2a), a = 1/(2 s^2) (downwards likewise with t -> -t):
+// four exp per axis, every ratio <= 1 (no overflow), relative error ~ n ulp.
+static void axis_terms(const double *tab, double c, double s, int32_t start, uint32_t n,
+                       double *e, double *dc, double *ds)
 {
     const double k = 1.0 / (SQRT2 * s);
-    const double inv2s2 = 1.0 / (2.0 * s * s);
-    const double norm = INV_SQRT_2PI / s;
-    double t_lo = (double)start - 0.5 - c;
-    double erf_lo = erf(t_lo * k);
-    double phi_lo = norm * exp(-t_lo * t_lo * inv2s2);
+    const double t_first = (double)start - 0.5 - c;
+    double erf_lo = erf_tab(tab, t_first * k);
     for (uint32_t i = 0u; i < n; ++i) {
-        const double t_hi = t_lo + 1.0;
-        const double erf_hi = erf(t_hi * k);
-        const double phi_hi = norm * exp(-t_hi * t_hi * inv2s2);
+        const double erf_hi = erf_tab(tab, (t_first + (double)(i + 1u)) * k);
         e[i] = 0.5 * (erf_hi - erf_lo);
-        if (dc != NULL) {
-            dc[i] = phi_lo - phi_hi;
-            ds[i] = -(t_hi * phi_hi - t_lo * phi_lo) / s;
-        }
-        t_lo = t_hi;
         erf_lo = erf_hi;
-        phi_lo = phi_hi;
+    }
+    if (dc == NULL) {
+        return;
+    }
+    double g[2 * STARCAL_CENTROID_MAX_FIT_HALF + 2];
+    const double a = 1.0 / (2.0 * s * s);
+    const uint32_t m0 = -t_first <= 0.0 ? 0u
+                        : (-t_first >= (double)n ? n : (uint32_t)(-t_first + 0.5));
+    const double t0 = t_first + (double)m0;
+    const double q = exp(-2.0 * a);
+    g[m0] = exp(-t0 * t0 * a);
+    double r = exp(-(2.0 * t0 + 1.0) * a);
+    for (uint32_t m = m0; m < n; ++m) {
+        g[m + 1u] = g[m] * r;
+        r *= q;
+    }
+    r = exp(-(1.0 - 2.0 * t0) * a);
+    for (uint32_t m = m0; m > 0u; --m) {
+        g[m - 1u] = g[m] * r;
+        r *= q;
+    }
+    const double norm = INV_SQRT_2PI / s;
+    for (uint32_t i = 0u; i < n; ++i) {
+        const double t_lo = t_first + (double)i;
+        const double phi_lo = norm * g[i], phi_hi = norm * g[i + 1u];
+        dc[i] = phi_lo - phi_hi;
+        ds[i] = -((t_lo + 1.0) * phi_hi - t_lo * phi_lo) / s;
     }
 }
 
@@ -1079,8 +1131,8 @@ static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const do
 {
     double *ex = ctx->ax_t[0];
     double *ey = ctx->ax_t[1];
-    axis_terms(p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
-    axis_terms(p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
+    axis_terms(ctx->erf_tab, p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
+    axis_terms(ctx->erf_tab, p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
     double chi2 = 0.0;
     for (uint32_t j = 0u; j < wd->ny; ++j) {
         for (uint32_t i = 0u; i < wd->nx; ++i) {
@@ -1091,6 +1143,92 @@ static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const do
             }
             const double r = (double)d - (p[4] + p[2] * ex[i] * ey[j]);
             chi2 += (double)ctx->wgt[k] * r * r;
+        }
+    }
+    return chi2;
+}
+
+// Normal equations of the Gauss fit at p = (x, y, F, s, B): A = J^T W J (lower triangle
+// filled, then mirrored), g = J^T W r, returns chi^2 = r^T W r, with the weights
+// W = 1/(noise^2 + F E/gain) of this p stored in ctx->wgt. The Jacobian of
+// mu_ij = B + F Ex_i Ey_j is, per row j, a combination of four functions of i,
+// u = (dEx/dc, Ex, dEx/ds, 1):
+//   J_x = (F Ey) u0, J_y = (F dEy/dc) u1, J_F = Ey u1, J_s = (F dEy/ds) u1 + (F Ey) u2,
+//   J_B = u3
+// (separable PSF: dE/ds of the product is Ex' Ey + Ex Ey'), so each row accumulates the
+// 4 x 4 sums S = sum_i w u u^T and R = sum_i w u r, and A, g follow from them once per
+// row: 17 accumulations per pixel instead of 21, 30 multiplications fewer.
+static double fit_normal_eq(starcal_centroid_ctx_t *ctx, const window_t *wd, const double p[5],
+                            double noise2, double inv_gain, double a[25], double g[5])
+{
+    const double *ex = ctx->ax_e[0], *ey = ctx->ax_e[1];
+    const double *dxc = ctx->ax_dc[0], *dyc = ctx->ax_dc[1];
+    const double *dxs = ctx->ax_ds[0], *dys = ctx->ax_ds[1];
+    const double flux = p[2], bg = p[4];
+    memset(a, 0, 25u * sizeof a[0]);
+    memset(g, 0, 5u * sizeof g[0]);
+    double chi2 = 0.0;
+    for (uint32_t j = 0u; j < wd->ny; ++j) {
+        double s00 = 0.0, s01 = 0.0, s02 = 0.0, s03 = 0.0, s11 = 0.0, s12 = 0.0, s13 = 0.0;
+        double s22 = 0.0, s23 = 0.0, s33 = 0.0, r0 = 0.0, r1 = 0.0, r2 = 0.0, r3 = 0.0;
+        const double fy = flux * ey[j];
+        const float *wrow = ctx->win + j * wd->nx;
+        float *wgt = ctx->wgt + j * wd->nx;
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const float d = wrow[i];
+            if (d < 0.0f) {
+                continue;
+            }
+            const double m = fy * ex[i];
+            const double sig = m > 0.0 ? m : 0.0;
+            const double wt = 1.0 / (noise2 + sig * inv_gain);
+            wgt[i] = (float)wt;
+            const double r = (double)d - (bg + m);
+            const double u0 = dxc[i], u1 = ex[i], u2 = dxs[i];
+            const double w0 = wt * u0, w1 = wt * u1, w2 = wt * u2, wr = wt * r;
+            s00 += w0 * u0;
+            s01 += w0 * u1;
+            s02 += w0 * u2;
+            s03 += w0;
+            s11 += w1 * u1;
+            s12 += w1 * u2;
+            s13 += w1;
+            s22 += w2 * u2;
+            s23 += w2;
+            s33 += wt;
+            r0 += wr * u0;
+            r1 += wr * u1;
+            r2 += wr * u2;
+            r3 += wr;
+            chi2 += wr * r;
+        }
+        // Row coefficients: J_x = al u0, J_y = be u1, J_F = ga u1, J_s = de u1 + al u2.
+        const double al = fy, be = flux * dyc[j], ga = ey[j], de = flux * dys[j];
+        const double t3 = de * s11 + al * s12; // sum w u1 J_s / (row coefficient of u1)
+        a[0] += al * al * s00;
+        a[5] += al * be * s01;
+        a[6] += be * be * s11;
+        a[10] += al * ga * s01;
+        a[11] += be * ga * s11;
+        a[12] += ga * ga * s11;
+        a[15] += al * (de * s01 + al * s02);
+        a[16] += be * t3;
+        a[17] += ga * t3;
+        a[18] += de * de * s11 + 2.0 * al * de * s12 + al * al * s22;
+        a[20] += al * s03;
+        a[21] += be * s13;
+        a[22] += ga * s13;
+        a[23] += de * s13 + al * s23;
+        a[24] += s33;
+        g[0] += al * r0;
+        g[1] += be * r1;
+        g[2] += ga * r1;
+        g[3] += de * r1 + al * r2;
+        g[4] += r3;
+    }
+    for (int m = 0; m < 5; ++m) {
+        for (int q = 0; q < m; ++q) {
+            a[q * 5 + m] = a[m * 5 + q];
         }
     }
     return chi2;
@@ -1118,46 +1256,13 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
         return 0;
     }
     for (int it = 0; it < FIT_MAX_ITER; ++it) {
-        double *ex = ctx->ax_e[0], *ey = ctx->ax_e[1];
-        double *dxc = ctx->ax_dc[0], *dyc = ctx->ax_dc[1];
-        double *dxs = ctx->ax_ds[0], *dys = ctx->ax_ds[1];
-        axis_terms(p[0], p[3], wd->xa, wd->nx, ex, dxc, dxs);
-        axis_terms(p[1], p[3], wd->ya, wd->ny, ey, dyc, dys);
+        axis_terms(ctx->erf_tab, p[0], p[3], wd->xa, wd->nx, ctx->ax_e[0], ctx->ax_dc[0],
+                   ctx->ax_ds[0]);
+        axis_terms(ctx->erf_tab, p[1], p[3], wd->ya, wd->ny, ctx->ax_e[1], ctx->ax_dc[1],
+                   ctx->ax_ds[1]);
         double a[25];
         double g[5];
-        memset(a, 0, sizeof a);
-        memset(g, 0, sizeof g);
-        double chi2 = 0.0;
-        for (uint32_t j = 0u; j < wd->ny; ++j) {
-            for (uint32_t i = 0u; i < wd->nx; ++i) {
-                const float d = ctx->win[j * wd->nx + i];
-                if (d < 0.0f) {
-                    continue;
-                }
-                const double e = ex[i] * ey[j];
-                double sig = p[2] * e;
-                if (sig < 0.0) {
-                    sig = 0.0;
-                }
-                const double wt = 1.0 / (noise2 + sig * inv_gain);
-                ctx->wgt[j * wd->nx + i] = (float)wt;
-                const double r = (double)d - (p[4] + p[2] * e);
-                const double jr[5] = {p[2] * dxc[i] * ey[j], p[2] * ex[i] * dyc[j], e,
-                                      p[2] * (dxs[i] * ey[j] + ex[i] * dys[j]), 1.0};
-                for (int m = 0; m < 5; ++m) {
-                    g[m] += wt * jr[m] * r;
-                    for (int q = 0; q <= m; ++q) {
-                        a[m * 5 + q] += wt * jr[m] * jr[q];
-                    }
-                }
-                chi2 += wt * r * r;
-            }
-        }
-        for (int m = 0; m < 5; ++m) {
-            for (int q = 0; q < m; ++q) {
-                a[q * 5 + m] = a[m * 5 + q];
-            }
-        }
+        const double chi2 = fit_normal_eq(ctx, wd, p, noise2, inv_gain, a, g);
         int accepted = 0;
         double step[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
         for (int tr = 0; tr < FIT_MAX_TRIES && !accepted; ++tr) {
