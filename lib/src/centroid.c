@@ -1573,6 +1573,38 @@ static int split_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp,
     return 1;
 }
 
+// Starting width of the Gauss fit from the peak and its four neighbours (above the
+// background bg): for a sampled Gaussian, ln I(c - 1) + ln I(c + 1) - 2 ln I(c) =
+// -1/s^2 along each axis (three-point Gaussian interpolation), and pixel integration
+// adds ~1/12 px^2 to s^2. Averaged over the two axes, clamped to [0.3, 3] px; 1 px (the
+// middle of the designed range) when a neighbour is missing, flagged or not below the
+// peak. Only the start: the fit's minimum does not depend on it, its iterations do.
+static double fit_start_sigma(const starcal_centroid_ctx_t *ctx, const window_t *wd,
+                              int32_t px, int32_t py, float bg)
+{
+    const int32_t i = px - wd->xa, j = py - wd->ya;
+    if (i < 1 || j < 1 || i + 1 >= (int32_t)wd->nx || j + 1 >= (int32_t)wd->ny) {
+        return 1.0;
+    }
+    const float *w = ctx->win + (uint32_t)j * wd->nx + (uint32_t)i;
+    const int32_t nx = (int32_t)wd->nx;
+    const double c0 = (double)w[0] - (double)bg;
+    const double xm = (double)w[-1] - (double)bg, xp = (double)w[1] - (double)bg;
+    const double ym = (double)w[-nx] - (double)bg, yp = (double)w[nx] - (double)bg;
+    if (w[0] < 0.0f || w[-1] < 0.0f || w[1] < 0.0f || w[-nx] < 0.0f || w[nx] < 0.0f ||
+        !(xm > 0.0 && xp > 0.0 && ym > 0.0 && yp > 0.0) || !(c0 > xm && c0 > xp && c0 > ym && c0 > yp)) {
+        return 1.0;
+    }
+    const double kx = log(c0 * c0 / (xm * xp)), ky = log(c0 * c0 / (ym * yp));
+    double s2 = 0.5 * (1.0 / kx + 1.0 / ky) - 1.0 / 12.0;
+    if (s2 < 0.09) {
+        s2 = 0.09;
+    } else if (s2 > 9.0) {
+        s2 = 9.0;
+    }
+    return sqrt(s2);
+}
+
 static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp)
 {
     window_t wd;
@@ -1636,14 +1668,16 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
     if (ap < 0.0) {
         ap = 0.0;
     }
-    // Initial width from the on-pixel moments is biased low by the threshold: start at
-    // 1 px, the middle of the designed range, and let the iterations adapt.
+    // Initial width from the on-pixel moments is biased low by the threshold: start the
+    // windowed centroid at 1 px, the middle of the designed range, and let the
+    // iterations adapt (the fit starts from the peak's curvature, fit_start_sigma()).
     double s0 = 1.0;
     const double max_shift = (double)half;
     const starcal_centroid_method_t m = ctx->cfg.method;
     int done = 0;
     if (m == STARCAL_CENTROID_GAUSS_FIT) {
-        double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s0, (double)bg};
+        const double s_fit = fit_start_sigma(ctx, &wd, (int32_t)sp->peak_x, (int32_t)sp->peak_y, bg);
+        double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s_fit, (double)bg};
         if (fit_gauss(ctx, &wd, p, (double)noise, max_shift)) {
             sp->spot.u_px = p[0];
             sp->spot.v_px = p[1];
