@@ -27,6 +27,9 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 #define FIT_MAX_ITER 30
 #define FIT_MAX_TRIES 8
 #define FIT_STEP_TOL_PX 1e-3
+// Steps below these (centre, width [px]; flux, relative) skip the LM chi^2 test.
+#define FIT_TRUST_PX 0.02
+#define FIT_TRUST_REL 0.02
 #define FIT_SIGMA_MIN_PX 0.2
 #define FIT_SIGMA_MAX_PX 8.0
 // erf table of the Gauss fit: nodes every 1/ERF_TAB_PER_UNIT on [0, ERF_TAB_MAX].
@@ -1285,8 +1288,11 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
                 lambda *= 10.0;
                 continue;
             }
-            const double chi2n = fit_chi2(ctx, wd, pn);
-            if (chi2n <= chi2) {
+            // A small step (near the minimum the Gauss-Newton model is accurate: the PSF
+            // changes by < 3 % of a sigma) is taken without the chi^2 test.
+            const int small = fabs(step[0]) < FIT_TRUST_PX && fabs(step[1]) < FIT_TRUST_PX &&
+                              fabs(step[3]) < FIT_TRUST_PX && fabs(step[2]) < FIT_TRUST_REL * p[2];
+            if (small || fit_chi2(ctx, wd, pn) <= chi2) {
                 memcpy(p, pn, sizeof pn);
                 lambda = lambda > 1e-9 ? lambda * 0.1 : lambda;
                 accepted = 1;
