@@ -3,4 +3,3 @@
 starcal_firmware_exe(bench_centroid_fw SOURCES ${CMAKE_CURRENT_LIST_DIR}/bench_centroid_fw.c)
 starcal_firmware_add_test(bench_centroid_fw TARGET bench_centroid_fw ICOUNT TIMEOUT 300
   LABELS "centroid;bench")
-starcal_firmware_exe(tmp_mb SOURCES ${CMAKE_CURRENT_LIST_DIR}/tmp_mb/mb.c)
