@@ -114,8 +114,9 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
     // erf and h erf'(x) = h 2/sqrt(pi) exp(-x^2) at the nodes of erf_tab().
     for (uint32_t m = 0u; m < STARCAL_CENTROID_ERF_NODES; ++m) {
         const double x = (double)m / (double)ERF_TAB_PER_UNIT;
-        ctx->erf_tab[2u * m] = erf(x);
-        ctx->erf_tab[2u * m + 1u] = 2.0 * INV_SQRT_PI * exp(-x * x) / (double)ERF_TAB_PER_UNIT;
+        const size_t i2 = (size_t)m * 2u;
+        ctx->erf_tab[i2] = erf(x);
+        ctx->erf_tab[i2 + 1u] = 2.0 * INV_SQRT_PI * exp(-x * x) / (double)ERF_TAB_PER_UNIT;
     }
     ctx->magic = CTX_MAGIC;
     return STARCAL_OK;
@@ -233,7 +234,7 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     const uint32_t offy = (s / 2u < y1 - y0) ? s / 2u : 0u;
     const uint32_t it = ty * ctx->tiles_x + tx;
     uint32_t base = 0u;
-    if (f->data16 != NULL) {
+    if (f->data8 == NULL) {
         const float est = it > 0u ? ctx->tile_bg[it - 1u] : (float)px_at(f, x0 + offx, y0 + offy);
         const float b = est - (float)HIST_BELOW_EST;
         base = b <= 0.0f ? 0u : (b >= (float)(65536u - HIST_BINS) ? 65536u - HIST_BINS : (uint32_t)b);
@@ -1072,7 +1073,7 @@ static double erf_tab(const double *tab, double u)
     const double t = x * (double)ERF_TAB_PER_UNIT;
     const uint32_t m = (uint32_t)t;
     const double f = t - (double)m;
-    const double *q = tab + 2u * m;
+    const double *q = tab + (size_t)m * 2u;
     const double y0 = q[0], d0 = q[1], y1 = q[2], d1 = q[3];
     const double c2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
     const double c3 = 2.0 * (y0 - y1) + d0 + d1;
@@ -1175,8 +1176,8 @@ static double fit_normal_eq(starcal_centroid_ctx_t *ctx, const window_t *wd, con
         double s00 = 0.0, s01 = 0.0, s02 = 0.0, s03 = 0.0, s11 = 0.0, s12 = 0.0, s13 = 0.0;
         double s22 = 0.0, s23 = 0.0, s33 = 0.0, r0 = 0.0, r1 = 0.0, r2 = 0.0, r3 = 0.0;
         const double fy = flux * ey[j];
-        const float *wrow = ctx->win + j * wd->nx;
-        float *wgt = ctx->wgt + j * wd->nx;
+        const float *wrow = ctx->win + (size_t)j * wd->nx;
+        float *wgt = ctx->wgt + (size_t)j * wd->nx;
         for (uint32_t i = 0u; i < wd->nx; ++i) {
             const float d = wrow[i];
             if (d < 0.0f) {
@@ -1592,7 +1593,7 @@ static double fit_start_sigma(const starcal_centroid_ctx_t *ctx, const window_t 
     if (i < 1 || j < 1 || i + 1 >= (int32_t)wd->nx || j + 1 >= (int32_t)wd->ny) {
         return 1.0;
     }
-    const float *w = ctx->win + (uint32_t)j * wd->nx + (uint32_t)i;
+    const float *w = ctx->win + (size_t)j * wd->nx + (size_t)i;
     const int32_t nx = (int32_t)wd->nx;
     const double c0 = (double)w[0] - (double)bg;
     const double xm = (double)w[-1] - (double)bg, xp = (double)w[1] - (double)bg;
@@ -1674,10 +1675,6 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
     if (ap < 0.0) {
         ap = 0.0;
     }
-    // Initial width from the on-pixel moments is biased low by the threshold: start the
-    // windowed centroid at 1 px, the middle of the designed range, and let the
-    // iterations adapt (the fit starts from the peak's curvature, fit_start_sigma()).
-    double s0 = 1.0;
     const double max_shift = (double)half;
     const starcal_centroid_method_t m = ctx->cfg.method;
     int done = 0;
@@ -1697,7 +1694,10 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
         }
     }
     if (!done && m != STARCAL_CENTROID_MEAN) {
-        double x = sp->spot.u_px, y = sp->spot.v_px, s = s0;
+        // Initial width from the on-pixel moments is biased low by the threshold: start
+        // at 1 px, the middle of the designed range, and let the iterations adapt (the
+        // fit starts from the peak's curvature, fit_start_sigma()).
+        double x = sp->spot.u_px, y = sp->spot.v_px, s = 1.0;
         if (windowed_centroid(ctx, &wd, (double)bg, &x, &y, &s, max_shift)) {
             sp->spot.u_px = x;
             sp->spot.v_px = y;
