@@ -23,6 +23,8 @@
 #define TOL_EDGE_PX 0.3              // star 0.4 px from the border, half its PSF lost
 #define TOL_BLEND_PX 0.6             // two stars 2.5 px apart, resolved
 #define TOL_FLUX_REL 0.03            // fitted flux vs rendered flux, high SNR
+#define TOL_PATHS_PX 0.05            // sigma 1.0-1.2, SNR >= 100: ~6x the bound
+#define TOL_NOISE_REL 0.1            // tile noise estimate from 256 samples
 
 static float g_img[BUF_PIX];
 static uint16_t g_f16[BUF_PIX];
@@ -614,6 +616,77 @@ static void test_8bit_frame(void **state)
     SC_ASSERT_NEAR(sp->spot.v_px, s.v, 0.1);
 }
 
+// The scalar paths behind the fast ones: a 16-bit sky above half scale (threshold >
+// 0x7FFF: no word-parallel skip), a background step of 5000 ADU between tile columns
+// and a 150-ADU read noise (samples outside the tile histogram: quickselect and the
+// sample-sum clipping), an 8-bit sky at 200 ADU (threshold > 0x7F). Every star is found
+// where it was rendered and the noise level is estimated.
+static void test_scalar_paths(void **state)
+{
+    (void)state;
+    sc_rng_t r = {0xabcdull};
+    const uint32_t w = 256, h = 128;
+    const double xs[4] = {40.3, 80.6, 176.2, 215.7}, ys[2] = {32.4, 95.8};
+    for (int c = 0; c < 3; ++c) {
+        const double sky = c == 0 ? 40000.0 : 1000.0;
+        const double read = c == 2 ? 150.0 : READ_E;
+        const double flux = c == 2 ? 2e5 : 20000.0;
+        img_clear(w, h, sky);
+        if (c == 1) {
+            for (uint32_t y = 0; y < h; ++y) {
+                for (uint32_t x = 128; x < w; ++x) {
+                    g_img[y * w + x] += 5000.0f;
+                }
+            }
+        }
+        star_t stars[8];
+        for (int k = 0; k < 8; ++k) {
+            stars[k].u = xs[k % 4];
+            stars[k].v = ys[k / 4];
+            stars[k].flux = flux;
+            stars[k].sigma = c == 2 ? 1.2 : 1.0;
+            img_add_star(w, h, &stars[k]);
+        }
+        for (uint32_t i = 0; i < w * h; ++i) {
+            const double e = (double)g_img[i];
+            const double v = floor(e + sqrt(e - sky + read * read + (c == 2 ? 0.0 : 20.0)) *
+                                           gauss01(&r) + 0.5);
+            g_f16[i] = (uint16_t)(v < 0.0 ? 0.0 : (v > 65535.0 ? 65535.0 : v));
+        }
+        init_ctx(STARCAL_CENTROID_GAUSS_FIT);
+        const starcal_frame_view_t f = view16(g_f16, w, h, w);
+        starcal_centroid_result_t res;
+        assert_int_equal(starcal_centroid_run(&g_ctx, &f, &res), STARCAL_OK);
+        assert_int_equal(res.n_spots, 8);
+        for (int k = 0; k < 8; ++k) {
+            const int i = nearest(&res, stars[k].u, stars[k].v, 1.0);
+            assert_true(i >= 0);
+            const starcal_centroid_spot_t *sp = starcal_centroid_spot(&g_ctx, (uint32_t)i);
+            SC_ASSERT_NEAR(sp->spot.u_px, stars[k].u, TOL_PATHS_PX);
+            SC_ASSERT_NEAR(sp->spot.v_px, stars[k].v, TOL_PATHS_PX);
+        }
+        if (c == 2) {
+            SC_ASSERT_NEAR(res.noise_median_adu, read, TOL_NOISE_REL * read);
+        }
+    }
+    // 8-bit sky at 200 ADU (noise 1.5 ADU), a star 40 ADU high.
+    const star_t s8 = {31.3, 22.6, 250.0, 1.0};
+    img_clear(64, 48, 200.0);
+    img_add_star(64, 48, &s8);
+    for (uint32_t i = 0; i < 64u * 48u; ++i) {
+        const double v = floor((double)g_img[i] + 1.5 * gauss01(&r) + 0.5);
+        g_f8[i] = (uint8_t)(v < 0.0 ? 0.0 : (v > 255.0 ? 255.0 : v));
+    }
+    init_ctx(STARCAL_CENTROID_GAUSS_FIT);
+    const starcal_frame_view_t f8 = view8(g_f8, 64, 48);
+    starcal_centroid_result_t res8;
+    assert_int_equal(starcal_centroid_run(&g_ctx, &f8, &res8), STARCAL_OK);
+    assert_int_equal(res8.n_spots, 1);
+    const starcal_centroid_spot_t *sp8 = starcal_centroid_spot(&g_ctx, 0);
+    SC_ASSERT_NEAR(sp8->spot.u_px, s8.u, 0.1);
+    SC_ASSERT_NEAR(sp8->spot.v_px, s8.v, 0.1);
+}
+
 static void test_bad_input(void **state)
 {
     (void)state;
@@ -711,6 +784,7 @@ int main(void)
         cmocka_unit_test(test_max_dimensions),
         cmocka_unit_test(test_stride),
         cmocka_unit_test(test_8bit_frame),
+        cmocka_unit_test(test_scalar_paths),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
