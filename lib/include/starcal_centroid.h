@@ -4,12 +4,15 @@
  *
  * Pipeline of starcal_centroid_run(), all in the caller-owned context:
  * 1. Background and noise per tile of `tile_px` x `tile_px` pixels from a subsample
- *    (every `sample_step_px`-th pixel of every `sample_step_px`-th row): median, then
- *    two rounds of 3-sigma clipping about it; the clipped mean is the background and the
- *    clipped standard deviation (corrected for the clipping) the noise.
+ *    (every `sample_step_px`-th pixel of every `sample_step_px`-th row): median and the
+ *    15.87 / 84.13 % percentiles (exact order statistics, from a one-ADU histogram of the
+ *    samples or by quickselect when they leave it), then one round of 3-sigma clipping
+ *    about the median; the clipped mean is the background and the clipped standard
+ *    deviation (corrected for the clipping) the noise.
  * 2. One pass over the rows: a pixel is "on" when it exceeds background + k·sigma of its
  *    tile (linearly interpolated between tile centres along v, integer compare per
- *    pixel, no division). Runs of on-pixels are joined into 8-connected regions with a
+ *    pixel, no division; stretches of off-pixels are skipped 16 at a time by a
+ *    word-parallel compare when the threshold is below half scale). Runs of on-pixels are joined into 8-connected regions with a
  *    union-find over a bounded label pool; each region accumulates integer moments and
  *    is finished as soon as a row does not continue it, so label memory is bounded by
  *    the regions crossing one row, not by the frame.

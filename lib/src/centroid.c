@@ -213,8 +213,8 @@ static int hist_ranks(const uint16_t *hist, uint32_t base, uint32_t n_below, con
 }
 
 // Tile statistics from the subsample: median and the 15.87th / 84.13th percentiles
-// (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then two rounds
-// of 3-sigma clipping about the running centre (integer sums; mean and standard
+// (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then CLIP_ROUNDS
+// rounds of 3-sigma clipping about the running centre (integer sums; mean and standard
 // deviation of the kept samples, the latter corrected for the clipping). When the lower
 // side is clipped (q16 is the minimum and median - q16 is less than half of
 // q84 - median: a sky clipped at 0 in dark 8-bit frames) the noise is q84 - median.
