@@ -176,6 +176,14 @@ typedef struct starcal_centroid_result {
     float noise_median_adu;    /**< median of the tile noise sigmas [ADU] */
 } starcal_centroid_result_t;
 
+/** @cond INTERNAL: a bin count of the tile histogram (holds up to the tile samples). */
+#if STARCAL_CENTROID_MAX_TILE_SAMPLES > 65535
+typedef uint32_t starcal_centroid_hist_t;
+#else
+typedef uint16_t starcal_centroid_hist_t;
+#endif
+/** @endcond */
+
 /** @cond INTERNAL: region accumulator (integer moments of on-pixel weights). */
 typedef struct starcal_centroid_region {
     int64_t sw, swx, swy, swxx, swyy, swxy; /**< sums of w, w x, w y, w x^2, ... */
@@ -211,7 +219,7 @@ typedef struct starcal_centroid_ctx {
     float tile_bg[STARCAL_CENTROID_MAX_TILES];
     float tile_noise[STARCAL_CENTROID_MAX_TILES];
     uint16_t samples[STARCAL_CENTROID_MAX_TILE_SAMPLES];
-    uint16_t hist[256]; /* one-ADU histogram of a tile's samples */
+    starcal_centroid_hist_t hist[256]; /* one-ADU histogram of a tile's samples */
     int32_t row_thr[STARCAL_CENTROID_MAX_TILES];
     int32_t row_bg[STARCAL_CENTROID_MAX_TILES];
     float row_noise[STARCAL_CENTROID_MAX_TILES];

@@ -194,8 +194,8 @@ DEFINE_SELECT_KTH(select_kth_f, float)
 // Order statistics of integer samples from their histogram: q[r] is the k[r]-th smallest
 // (0-based; k ascending), exactly what a selection on the samples gives. n_below samples
 // lie under the first bin. Returns 0 when a rank falls outside the bins.
-static int hist_ranks(const uint16_t *hist, uint32_t base, uint32_t n_below, const uint32_t k[3],
-                      uint16_t q[3])
+static int hist_ranks(const starcal_centroid_hist_t *hist, uint32_t base, uint32_t n_below,
+                      const uint32_t k[3], uint16_t q[3])
 {
     if (k[0] < n_below) {
         return 0;
@@ -237,9 +237,10 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     if (f->data8 == NULL) {
         const float est = it > 0u ? ctx->tile_bg[it - 1u] : (float)px_at(f, x0 + offx, y0 + offy);
         const float b = est - (float)HIST_BELOW_EST;
-        base = b <= 0.0f ? 0u : (b >= (float)(65536u - HIST_BINS) ? 65536u - HIST_BINS : (uint32_t)b);
+        base = b <= 0.0f ? 0u
+                         : (b >= (float)(65536u - HIST_BINS) ? 65536u - HIST_BINS : (uint32_t)b);
     }
-    uint16_t *hist = ctx->hist;
+    starcal_centroid_hist_t *hist = ctx->hist;
     memset(hist, 0, sizeof ctx->hist);
     uint32_t n_below = 0u;
     uint32_t n = 0u;
@@ -1599,7 +1600,8 @@ static double fit_start_sigma(const starcal_centroid_ctx_t *ctx, const window_t 
     const double xm = (double)w[-1] - (double)bg, xp = (double)w[1] - (double)bg;
     const double ym = (double)w[-nx] - (double)bg, yp = (double)w[nx] - (double)bg;
     if (w[0] < 0.0f || w[-1] < 0.0f || w[1] < 0.0f || w[-nx] < 0.0f || w[nx] < 0.0f ||
-        !(xm > 0.0 && xp > 0.0 && ym > 0.0 && yp > 0.0) || !(c0 > xm && c0 > xp && c0 > ym && c0 > yp)) {
+        !(xm > 0.0 && xp > 0.0 && ym > 0.0 && yp > 0.0) ||
+        !(c0 > xm && c0 > xp && c0 > ym && c0 > yp)) {
         return 1.0;
     }
     const double kx = log(c0 * c0 / (xm * xp)), ky = log(c0 * c0 / (ym * yp));
@@ -1679,7 +1681,8 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
     const starcal_centroid_method_t m = ctx->cfg.method;
     int done = 0;
     if (m == STARCAL_CENTROID_GAUSS_FIT) {
-        const double s_fit = fit_start_sigma(ctx, &wd, (int32_t)sp->peak_x, (int32_t)sp->peak_y, bg);
+        const double s_fit =
+            fit_start_sigma(ctx, &wd, (int32_t)sp->peak_x, (int32_t)sp->peak_y, bg);
         double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s_fit, (double)bg};
         if (fit_gauss(ctx, &wd, p, (double)noise, max_shift)) {
             sp->spot.u_px = p[0];
