@@ -5,6 +5,5 @@ starcal_host_test(test_centroid_stats SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_cen
   LIBS opencv_core opencv_imgproc LABELS "centroid;opencv")
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 include(${PROJECT_SOURCE_DIR}/benchmarks/centroid/bench.cmake)
-find_package(Eigen3 3.3 REQUIRED CONFIG)
 starcal_host_test(test_centroid_crb SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_centroid_crb.cpp
-  LIBS opencv_core Eigen3::Eigen LABELS "centroid")
+  LIBS opencv_core opencv_imgproc Eigen3::Eigen LABELS "centroid;opencv")
