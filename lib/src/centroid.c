@@ -22,12 +22,19 @@ enum { REG_FREE = 0, REG_ROOT = 1, REG_ALIAS = 2 };
 #define CLIP_ROUNDS 1
 #define SQRT2 1.4142135623730951
 #define INV_SQRT_2PI 0.3989422804014327
+#define INV_SQRT_PI 0.5641895835477563
 // Gauss fit: bounds, iteration limits and the convergence step [px].
 #define FIT_MAX_ITER 30
 #define FIT_MAX_TRIES 8
 #define FIT_STEP_TOL_PX 1e-3
+// Steps below these (centre, width [px]; flux, relative) skip the LM chi^2 test.
+#define FIT_TRUST_PX 0.02
+#define FIT_TRUST_REL 0.02
 #define FIT_SIGMA_MIN_PX 0.2
 #define FIT_SIGMA_MAX_PX 8.0
+// erf table of the Gauss fit: nodes every 1/ERF_TAB_PER_UNIT on [0, ERF_TAB_MAX].
+#define ERF_TAB_PER_UNIT 32u
+#define ERF_TAB_MAX 6.0
 #define WIN_MAX_ITER 30
 #define WIN_STEP_TOL_PX2 1e-10
 #define BLEND_MIN_SEP_PX 2
@@ -104,6 +111,13 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
     }
     memset(ctx, 0, sizeof *ctx);
     ctx->cfg = *cfg;
+    // erf and h erf'(x) = h 2/sqrt(pi) exp(-x^2) at the nodes of erf_tab().
+    for (uint32_t m = 0u; m < STARCAL_CENTROID_ERF_NODES; ++m) {
+        const double x = (double)m / (double)ERF_TAB_PER_UNIT;
+        const size_t i2 = (size_t)m * 2u;
+        ctx->erf_tab[i2] = erf(x);
+        ctx->erf_tab[i2 + 1u] = 2.0 * INV_SQRT_PI * exp(-x * x) / (double)ERF_TAB_PER_UNIT;
+    }
     ctx->magic = CTX_MAGIC;
     return STARCAL_OK;
 }
@@ -172,12 +186,41 @@ static uint32_t px_at(const starcal_frame_view_t *f, uint32_t x, uint32_t y)
 DEFINE_SELECT_KTH(select_kth, uint16_t)
 DEFINE_SELECT_KTH(select_kth_f, float)
 
+// Histogram of one tile's samples: HIST_BINS one-ADU bins from a base HIST_BELOW_EST
+// below the previous tile's background (8-bit frames: from 0, covering every value).
+#define HIST_BINS 256u
+#define HIST_BELOW_EST 96
+
+// Order statistics of integer samples from their histogram: q[r] is the k[r]-th smallest
+// (0-based; k ascending), exactly what a selection on the samples gives. n_below samples
+// lie under the first bin. Returns 0 when a rank falls outside the bins.
+static int hist_ranks(const starcal_centroid_hist_t *hist, uint32_t base, uint32_t n_below,
+                      const uint32_t k[3], uint16_t q[3])
+{
+    if (k[0] < n_below) {
+        return 0;
+    }
+    uint32_t cum = n_below;
+    uint32_t r = 0u;
+    for (uint32_t b = 0u; b < HIST_BINS && r < 3u; ++b) {
+        cum += hist[b];
+        while (r < 3u && k[r] < cum) {
+            q[r] = (uint16_t)(base + b);
+            ++r;
+        }
+    }
+    return r == 3u ? 1 : 0;
+}
+
 // Tile statistics from the subsample: median and the 15.87th / 84.13th percentiles
-// (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then two rounds
-// of 3-sigma clipping about the running centre (integer sums; mean and standard
+// (median -+ 1 sigma for a Gaussian; robust to the few star pixels), then CLIP_ROUNDS
+// rounds of 3-sigma clipping about the running centre (integer sums; mean and standard
 // deviation of the kept samples, the latter corrected for the clipping). When the lower
 // side is clipped (q16 is the minimum and median - q16 is less than half of
 // q84 - median: a sky clipped at 0 in dark 8-bit frames) the noise is q84 - median.
+// The order statistics and clipped sums come from a histogram of the samples when they
+// fall in its bins (the usual case: a sky within -96..+159 ADU of the previous tile's),
+// else from quickselect and a pass over the samples; both give identical results.
 static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
 {
     const starcal_frame_view_t *f = &ctx->frame;
@@ -189,6 +232,17 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     const uint32_t y1 = (y0 + t < f->height_px) ? y0 + t : f->height_px;
     const uint32_t offx = (s / 2u < x1 - x0) ? s / 2u : 0u;
     const uint32_t offy = (s / 2u < y1 - y0) ? s / 2u : 0u;
+    const uint32_t it = ty * ctx->tiles_x + tx;
+    uint32_t base = 0u;
+    if (f->data8 == NULL) {
+        const float est = it > 0u ? ctx->tile_bg[it - 1u] : (float)px_at(f, x0 + offx, y0 + offy);
+        const float b = est - (float)HIST_BELOW_EST;
+        base = b <= 0.0f ? 0u
+                         : (b >= (float)(65536u - HIST_BINS) ? 65536u - HIST_BINS : (uint32_t)b);
+    }
+    starcal_centroid_hist_t *hist = ctx->hist;
+    memset(hist, 0, sizeof ctx->hist);
+    uint32_t n_below = 0u;
     uint32_t n = 0u;
     uint16_t vmin = 0xFFFFu;
     uint16_t *smp = ctx->samples;
@@ -198,25 +252,42 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
             for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
                 smp[n] = f->data8[row + x];
                 vmin = smp[n] < vmin ? smp[n] : vmin;
+                ++hist[smp[n]];
                 ++n;
             }
         } else {
             for (uint32_t x = x0 + offx; x < x1 && n < STARCAL_CENTROID_MAX_TILE_SAMPLES; x += s) {
-                smp[n] = f->data16[row + x];
-                vmin = smp[n] < vmin ? smp[n] : vmin;
+                const uint16_t v = f->data16[row + x];
+                smp[n] = v;
+                vmin = v < vmin ? v : vmin;
+                const uint32_t d = (uint32_t)v - base;
+                if (d < HIST_BINS) {
+                    ++hist[d];
+                } else if (v < base) {
+                    ++n_below;
+                }
                 ++n;
             }
         }
     }
     STARCAL_ASSERT(n > 0u);
-    // After the median select, [0, n/2) <= median <= (n/2, n): the other percentiles
-    // are selected within one half each.
     const uint32_t km = n / 2u;
-    const uint16_t med = select_kth(smp, n, km);
     const uint32_t k16 = (uint32_t)(((uint64_t)n * 1587u) / 10000u);
     const uint32_t k84 = (uint32_t)(((uint64_t)n * 8413u) / 10000u);
-    const uint16_t q16 = (k16 < km) ? select_kth(smp, km, k16) : med;
-    const uint16_t q84 = (k84 > km) ? select_kth(smp + km + 1u, n - km - 1u, k84 - km - 1u) : med;
+    const uint32_t ranks[3] = {k16, km, k84};
+    uint16_t qs[3];
+    uint16_t med, q16, q84;
+    if (hist_ranks(hist, base, n_below, ranks, qs)) {
+        q16 = qs[0];
+        med = qs[1];
+        q84 = qs[2];
+    } else {
+        // After the median select, [0, n/2) <= median <= (n/2, n): the other
+        // percentiles are selected within one half each.
+        med = select_kth(smp, n, km);
+        q16 = (k16 < km) ? select_kth(smp, km, k16) : med;
+        q84 = (k84 > km) ? select_kth(smp + km + 1u, n - km - 1u, k84 - km - 1u) : med;
+    }
     const float floor_sigma = ctx->cfg.min_noise_adu;
     const float upper = (float)(q84 - med), lower = (float)(med - q16);
     float c = (float)med;
@@ -232,12 +303,21 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
         uint32_t s1 = 0u;
         uint64_t s2 = 0u;
         uint32_t m = 0u;
-        for (uint32_t i = 0u; i < n; ++i) {
-            const uint32_t v = smp[i];
-            if (v >= lo && v <= hi) {
-                s1 += v;
-                s2 += (uint64_t)v * v;
-                ++m;
+        if (lo >= base && hi < base + HIST_BINS) {
+            for (uint32_t v = lo; v <= hi; ++v) {
+                const uint32_t cnt = hist[v - base];
+                s1 += cnt * v;
+                s2 += (uint64_t)(cnt * v) * v;
+                m += cnt;
+            }
+        } else {
+            for (uint32_t i = 0u; i < n; ++i) {
+                const uint32_t v = smp[i];
+                if (v >= lo && v <= hi) {
+                    s1 += v;
+                    s2 += (uint64_t)v * v;
+                    ++m;
+                }
             }
         }
         if (m == 0u) {
@@ -257,8 +337,8 @@ static void tile_stats(starcal_centroid_ctx_t *ctx, uint32_t tx, uint32_t ty)
     if (q16 == vmin && lower < 0.5f * upper && sig < upper) {
         sig = upper;
     }
-    ctx->tile_bg[ty * ctx->tiles_x + tx] = c;
-    ctx->tile_noise[ty * ctx->tiles_x + tx] = sig;
+    ctx->tile_bg[it] = c;
+    ctx->tile_noise[it] = sig;
 }
 
 // Centre coordinate of tile index i along an axis of length len with tile side t.
@@ -800,10 +880,63 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
     rs->pi = 0u;
 }
 
+// Word-parallel skip over off-pixels (SIMD within a register, Warren, Hacker's Delight
+// 2nd ed. §6-1): with lanes of L bits (L = 8 or 16) and 0 <= thr < 2^(L-1), a lane value
+// a is above thr exactly when the lane's top bit is set in a | (a + c), c = 2^(L-1)-1-thr:
+// for a < 2^(L-1) the sum stays below 2^L (no carry leaves the lane) and has its top bit
+// iff a >= thr + 1; a >= 2^(L-1) sets the top bit of a itself. A carry into the next lane
+// only comes from a lane that is on, so the word test is exactly "some lane above thr",
+// whatever the byte order. Returns the start of the first 16-pixel block in [x, xe)
+// holding an on-pixel (or where fewer than 16 remain); the scalar loop takes it from
+// there. Thresholds outside the lane range leave x unchanged (scalar path only).
+#define SKIP_BLOCK_PX 16u
+static uint32_t skip_off16(const uint16_t *row, uint32_t x, uint32_t xe, int32_t thr)
+{
+    if (thr < 0 || thr > 0x7FFF) {
+        return x;
+    }
+    const uint32_t c = (uint32_t)(0x7FFF - thr) * 0x00010001u;
+    while (x + SKIP_BLOCK_PX <= xe) {
+        uint32_t m = 0u;
+        for (uint32_t k = 0u; k < SKIP_BLOCK_PX; k += 2u) {
+            uint32_t wv;
+            memcpy(&wv, row + x + k, sizeof wv);
+            m |= wv | (wv + c);
+        }
+        if ((m & 0x80008000u) != 0u) {
+            break;
+        }
+        x += SKIP_BLOCK_PX;
+    }
+    return x;
+}
+
+static uint32_t skip_off8(const uint8_t *row, uint32_t x, uint32_t xe, int32_t thr)
+{
+    if (thr < 0 || thr > 0x7F) {
+        return x;
+    }
+    const uint32_t c = (uint32_t)(0x7F - thr) * 0x01010101u;
+    while (x + SKIP_BLOCK_PX <= xe) {
+        uint32_t m = 0u;
+        for (uint32_t k = 0u; k < SKIP_BLOCK_PX; k += 4u) {
+            uint32_t wv;
+            memcpy(&wv, row + x + k, sizeof wv);
+            m |= wv | (wv + c);
+        }
+        if ((m & 0x80808080u) != 0u) {
+            break;
+        }
+        x += SKIP_BLOCK_PX;
+    }
+    return x;
+}
+
 // The pixel scan of one row for either pixel type. Pixels are compared against the
 // integer threshold of their tile column; the off-pixel stretch between runs is skipped
-// 8 pixels per step (compare and branch only), and only on-pixels do any further work.
-#define SCAN_ROW_BODY(PIX)                                                               \
+// 16 pixels per step by SKIP (word-parallel compare), then 8 per step (compare and
+// branch only), and only on-pixels do any further work.
+#define SCAN_ROW_BODY(PIX, SKIP)                                                         \
     do {                                                                                 \
         uint32_t x = 0u;                                                                 \
         int in_run = 0;                                                                  \
@@ -815,6 +948,7 @@ static void end_row(starcal_centroid_ctx_t *ctx, row_state_t *rs, uint32_t y, in
             const uint32_t xe = (tx + 1u) * t < w ? (tx + 1u) * t : w;                  \
             while (x < xe) {                                                             \
                 if (!in_run) {                                                           \
+                    x = SKIP((PIX), x, xe, thr);                                         \
                     while (x + 8u <= xe && (int32_t)(PIX)[x] <= thr &&                   \
                            (int32_t)(PIX)[x + 1u] <= thr && (int32_t)(PIX)[x + 2u] <= thr && \
                            (int32_t)(PIX)[x + 3u] <= thr && (int32_t)(PIX)[x + 4u] <= thr && \
@@ -884,10 +1018,10 @@ static void extract_regions(starcal_centroid_ctx_t *ctx)
         row_levels(ctx, y);
         if (f->data8 != NULL) {
             const uint8_t *row = f->data8 + (size_t)y * f->stride_px;
-            SCAN_ROW_BODY(row);
+            SCAN_ROW_BODY(row, skip_off8);
         } else {
             const uint16_t *row = f->data16 + (size_t)y * f->stride_px;
-            SCAN_ROW_BODY(row);
+            SCAN_ROW_BODY(row, skip_off16);
         }
         end_row(ctx, &rs, y, 0);
     }
@@ -926,31 +1060,73 @@ static void load_window(starcal_centroid_ctx_t *ctx, int32_t cx, int32_t cy, int
     }
 }
 
+// erf from the context's table (filled by starcal_centroid_init): nodes x_m = m h,
+// h = 1/ERF_TAB_PER_UNIT on [0, ERF_TAB_MAX], holding erf(x_m) and h erf'(x_m); cubic
+// Hermite interpolation between nodes, error <= h^4/384 max|erf^(4)| = 4.4 h^4/384
+// = 1.1e-8 (Burden & Faires, Numerical Analysis, Thm. 3.9); odd symmetry below 0,
+// +-1 beyond ERF_TAB_MAX (1 - erf(6) = 2e-17).
+static double erf_tab(const double *tab, double u)
+{
+    const double x = u < 0.0 ? -u : u;
+    if (!(x < ERF_TAB_MAX)) {
+        return u < 0.0 ? -1.0 : 1.0;
+    }
+    const double t = x * (double)ERF_TAB_PER_UNIT;
+    const uint32_t m = (uint32_t)t;
+    const double f = t - (double)m;
+    const double *q = tab + (size_t)m * 2u;
+    const double y0 = q[0], d0 = q[1], y1 = q[2], d1 = q[3];
+    const double c2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
+    const double c3 = 2.0 * (y0 - y1) + d0 + d1;
+    const double v = y0 + f * (d0 + f * (c2 + f * c3));
+    return u < 0.0 ? -v : v;
+}
+
 // Pixel-integrated Gaussian along one axis (the PSF is separable):
 //   E_i = 1/2 [erf((i + 1/2 - c)/(sqrt2 s)) - erf((i - 1/2 - c)/(sqrt2 s))]
 //   dE_i/dc = phi(i - 1/2 - c) - phi(i + 1/2 - c),  phi(t) = exp(-t^2/(2 s^2))/(sqrt(2 pi) s)
 //   dE_i/ds = -[(i + 1/2 - c) phi(i + 1/2 - c) - (i - 1/2 - c) phi(i - 1/2 - c)] / s
-static void axis_terms(double c, double s, int32_t start, uint32_t n, double *e, double *dc,
-                       double *ds)
+// The Gaussian at the n + 1 pixel edges t_m = t_0 + m by recurrence from the edge m0
+// nearest the centre outwards: g(t + 1) = g(t) r, then r <- r q, with
+// r = exp(-(2t + 1) a), q = exp(-2a), a = 1/(2 s^2) (downwards likewise with t -> -t):
+// four exp per axis, every ratio <= 1 (no overflow), relative error ~ n ulp.
+static void axis_terms(const double *tab, double c, double s, int32_t start, uint32_t n,
+                       double *e, double *dc, double *ds)
 {
     const double k = 1.0 / (SQRT2 * s);
-    const double inv2s2 = 1.0 / (2.0 * s * s);
-    const double norm = INV_SQRT_2PI / s;
-    double t_lo = (double)start - 0.5 - c;
-    double erf_lo = erf(t_lo * k);
-    double phi_lo = norm * exp(-t_lo * t_lo * inv2s2);
+    const double t_first = (double)start - 0.5 - c;
+    double erf_lo = erf_tab(tab, t_first * k);
     for (uint32_t i = 0u; i < n; ++i) {
-        const double t_hi = t_lo + 1.0;
-        const double erf_hi = erf(t_hi * k);
-        const double phi_hi = norm * exp(-t_hi * t_hi * inv2s2);
+        const double erf_hi = erf_tab(tab, (t_first + (double)(i + 1u)) * k);
         e[i] = 0.5 * (erf_hi - erf_lo);
-        if (dc != NULL) {
-            dc[i] = phi_lo - phi_hi;
-            ds[i] = -(t_hi * phi_hi - t_lo * phi_lo) / s;
-        }
-        t_lo = t_hi;
         erf_lo = erf_hi;
-        phi_lo = phi_hi;
+    }
+    if (dc == NULL) {
+        return;
+    }
+    double g[2 * STARCAL_CENTROID_MAX_FIT_HALF + 2];
+    const double a = 1.0 / (2.0 * s * s);
+    const uint32_t m0 = -t_first <= 0.0 ? 0u
+                        : (-t_first >= (double)n ? n : (uint32_t)(-t_first + 0.5));
+    const double t0 = t_first + (double)m0;
+    const double q = exp(-2.0 * a);
+    g[m0] = exp(-t0 * t0 * a);
+    double r = exp(-(2.0 * t0 + 1.0) * a);
+    for (uint32_t m = m0; m < n; ++m) {
+        g[m + 1u] = g[m] * r;
+        r *= q;
+    }
+    r = exp(-(1.0 - 2.0 * t0) * a);
+    for (uint32_t m = m0; m > 0u; --m) {
+        g[m - 1u] = g[m] * r;
+        r *= q;
+    }
+    const double norm = INV_SQRT_2PI / s;
+    for (uint32_t i = 0u; i < n; ++i) {
+        const double t_lo = t_first + (double)i;
+        const double phi_lo = norm * g[i], phi_hi = norm * g[i + 1u];
+        dc[i] = phi_lo - phi_hi;
+        ds[i] = -((t_lo + 1.0) * phi_hi - t_lo * phi_lo) / s;
     }
 }
 
@@ -960,8 +1136,8 @@ static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const do
 {
     double *ex = ctx->ax_t[0];
     double *ey = ctx->ax_t[1];
-    axis_terms(p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
-    axis_terms(p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
+    axis_terms(ctx->erf_tab, p[0], p[3], wd->xa, wd->nx, ex, NULL, NULL);
+    axis_terms(ctx->erf_tab, p[1], p[3], wd->ya, wd->ny, ey, NULL, NULL);
     double chi2 = 0.0;
     for (uint32_t j = 0u; j < wd->ny; ++j) {
         for (uint32_t i = 0u; i < wd->nx; ++i) {
@@ -972,6 +1148,92 @@ static double fit_chi2(starcal_centroid_ctx_t *ctx, const window_t *wd, const do
             }
             const double r = (double)d - (p[4] + p[2] * ex[i] * ey[j]);
             chi2 += (double)ctx->wgt[k] * r * r;
+        }
+    }
+    return chi2;
+}
+
+// Normal equations of the Gauss fit at p = (x, y, F, s, B): A = J^T W J (lower triangle
+// filled, then mirrored), g = J^T W r, returns chi^2 = r^T W r, with the weights
+// W = 1/(noise^2 + F E/gain) of this p stored in ctx->wgt. The Jacobian of
+// mu_ij = B + F Ex_i Ey_j is, per row j, a combination of four functions of i,
+// u = (dEx/dc, Ex, dEx/ds, 1):
+//   J_x = (F Ey) u0, J_y = (F dEy/dc) u1, J_F = Ey u1, J_s = (F dEy/ds) u1 + (F Ey) u2,
+//   J_B = u3
+// (separable PSF: dE/ds of the product is Ex' Ey + Ex Ey'), so each row accumulates the
+// 4 x 4 sums S = sum_i w u u^T and R = sum_i w u r, and A, g follow from them once per
+// row: 17 accumulations per pixel instead of 21, 30 multiplications fewer.
+static double fit_normal_eq(starcal_centroid_ctx_t *ctx, const window_t *wd, const double p[5],
+                            double noise2, double inv_gain, double a[25], double g[5])
+{
+    const double *ex = ctx->ax_e[0], *ey = ctx->ax_e[1];
+    const double *dxc = ctx->ax_dc[0], *dyc = ctx->ax_dc[1];
+    const double *dxs = ctx->ax_ds[0], *dys = ctx->ax_ds[1];
+    const double flux = p[2], bg = p[4];
+    memset(a, 0, 25u * sizeof a[0]);
+    memset(g, 0, 5u * sizeof g[0]);
+    double chi2 = 0.0;
+    for (uint32_t j = 0u; j < wd->ny; ++j) {
+        double s00 = 0.0, s01 = 0.0, s02 = 0.0, s03 = 0.0, s11 = 0.0, s12 = 0.0, s13 = 0.0;
+        double s22 = 0.0, s23 = 0.0, s33 = 0.0, r0 = 0.0, r1 = 0.0, r2 = 0.0, r3 = 0.0;
+        const double fy = flux * ey[j];
+        const float *wrow = ctx->win + (size_t)j * wd->nx;
+        float *wgt = ctx->wgt + (size_t)j * wd->nx;
+        for (uint32_t i = 0u; i < wd->nx; ++i) {
+            const float d = wrow[i];
+            if (d < 0.0f) {
+                continue;
+            }
+            const double m = fy * ex[i];
+            const double sig = m > 0.0 ? m : 0.0;
+            const double wt = 1.0 / (noise2 + sig * inv_gain);
+            wgt[i] = (float)wt;
+            const double r = (double)d - (bg + m);
+            const double u0 = dxc[i], u1 = ex[i], u2 = dxs[i];
+            const double w0 = wt * u0, w1 = wt * u1, w2 = wt * u2, wr = wt * r;
+            s00 += w0 * u0;
+            s01 += w0 * u1;
+            s02 += w0 * u2;
+            s03 += w0;
+            s11 += w1 * u1;
+            s12 += w1 * u2;
+            s13 += w1;
+            s22 += w2 * u2;
+            s23 += w2;
+            s33 += wt;
+            r0 += wr * u0;
+            r1 += wr * u1;
+            r2 += wr * u2;
+            r3 += wr;
+            chi2 += wr * r;
+        }
+        // Row coefficients: J_x = al u0, J_y = be u1, J_F = ga u1, J_s = de u1 + al u2.
+        const double al = fy, be = flux * dyc[j], ga = ey[j], de = flux * dys[j];
+        const double t3 = de * s11 + al * s12; // sum w u1 J_s / (row coefficient of u1)
+        a[0] += al * al * s00;
+        a[5] += al * be * s01;
+        a[6] += be * be * s11;
+        a[10] += al * ga * s01;
+        a[11] += be * ga * s11;
+        a[12] += ga * ga * s11;
+        a[15] += al * (de * s01 + al * s02);
+        a[16] += be * t3;
+        a[17] += ga * t3;
+        a[18] += de * de * s11 + 2.0 * al * de * s12 + al * al * s22;
+        a[20] += al * s03;
+        a[21] += be * s13;
+        a[22] += ga * s13;
+        a[23] += de * s13 + al * s23;
+        a[24] += s33;
+        g[0] += al * r0;
+        g[1] += be * r1;
+        g[2] += ga * r1;
+        g[3] += de * r1 + al * r2;
+        g[4] += r3;
+    }
+    for (int m = 0; m < 5; ++m) {
+        for (int q = 0; q < m; ++q) {
+            a[q * 5 + m] = a[m * 5 + q];
         }
     }
     return chi2;
@@ -999,46 +1261,13 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
         return 0;
     }
     for (int it = 0; it < FIT_MAX_ITER; ++it) {
-        double *ex = ctx->ax_e[0], *ey = ctx->ax_e[1];
-        double *dxc = ctx->ax_dc[0], *dyc = ctx->ax_dc[1];
-        double *dxs = ctx->ax_ds[0], *dys = ctx->ax_ds[1];
-        axis_terms(p[0], p[3], wd->xa, wd->nx, ex, dxc, dxs);
-        axis_terms(p[1], p[3], wd->ya, wd->ny, ey, dyc, dys);
+        axis_terms(ctx->erf_tab, p[0], p[3], wd->xa, wd->nx, ctx->ax_e[0], ctx->ax_dc[0],
+                   ctx->ax_ds[0]);
+        axis_terms(ctx->erf_tab, p[1], p[3], wd->ya, wd->ny, ctx->ax_e[1], ctx->ax_dc[1],
+                   ctx->ax_ds[1]);
         double a[25];
         double g[5];
-        memset(a, 0, sizeof a);
-        memset(g, 0, sizeof g);
-        double chi2 = 0.0;
-        for (uint32_t j = 0u; j < wd->ny; ++j) {
-            for (uint32_t i = 0u; i < wd->nx; ++i) {
-                const float d = ctx->win[j * wd->nx + i];
-                if (d < 0.0f) {
-                    continue;
-                }
-                const double e = ex[i] * ey[j];
-                double sig = p[2] * e;
-                if (sig < 0.0) {
-                    sig = 0.0;
-                }
-                const double wt = 1.0 / (noise2 + sig * inv_gain);
-                ctx->wgt[j * wd->nx + i] = (float)wt;
-                const double r = (double)d - (p[4] + p[2] * e);
-                const double jr[5] = {p[2] * dxc[i] * ey[j], p[2] * ex[i] * dyc[j], e,
-                                      p[2] * (dxs[i] * ey[j] + ex[i] * dys[j]), 1.0};
-                for (int m = 0; m < 5; ++m) {
-                    g[m] += wt * jr[m] * r;
-                    for (int q = 0; q <= m; ++q) {
-                        a[m * 5 + q] += wt * jr[m] * jr[q];
-                    }
-                }
-                chi2 += wt * r * r;
-            }
-        }
-        for (int m = 0; m < 5; ++m) {
-            for (int q = 0; q < m; ++q) {
-                a[q * 5 + m] = a[m * 5 + q];
-            }
-        }
+        const double chi2 = fit_normal_eq(ctx, wd, p, noise2, inv_gain, a, g);
         int accepted = 0;
         double step[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
         for (int tr = 0; tr < FIT_MAX_TRIES && !accepted; ++tr) {
@@ -1061,8 +1290,11 @@ static int fit_gauss(starcal_centroid_ctx_t *ctx, const window_t *wd, double p[5
                 lambda *= 10.0;
                 continue;
             }
-            const double chi2n = fit_chi2(ctx, wd, pn);
-            if (chi2n <= chi2) {
+            // A small step (near the minimum the Gauss-Newton model is accurate: the PSF
+            // changes by < 3 % of a sigma) is taken without the chi^2 test.
+            const int small = fabs(step[0]) < FIT_TRUST_PX && fabs(step[1]) < FIT_TRUST_PX &&
+                              fabs(step[3]) < FIT_TRUST_PX && fabs(step[2]) < FIT_TRUST_REL * p[2];
+            if (small || fit_chi2(ctx, wd, pn) <= chi2) {
                 memcpy(p, pn, sizeof pn);
                 lambda = lambda > 1e-9 ? lambda * 0.1 : lambda;
                 accepted = 1;
@@ -1349,6 +1581,39 @@ static int split_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp,
     return 1;
 }
 
+// Starting width of the Gauss fit from the peak and its four neighbours (above the
+// background bg): for a sampled Gaussian, ln I(c - 1) + ln I(c + 1) - 2 ln I(c) =
+// -1/s^2 along each axis (three-point Gaussian interpolation), and pixel integration
+// adds ~1/12 px^2 to s^2. Averaged over the two axes, clamped to [0.3, 3] px; 1 px (the
+// middle of the designed range) when a neighbour is missing, flagged or not below the
+// peak. Only the start: the fit's minimum does not depend on it, its iterations do.
+static double fit_start_sigma(const starcal_centroid_ctx_t *ctx, const window_t *wd,
+                              int32_t px, int32_t py, float bg)
+{
+    const int32_t i = px - wd->xa, j = py - wd->ya;
+    if (i < 1 || j < 1 || i + 1 >= (int32_t)wd->nx || j + 1 >= (int32_t)wd->ny) {
+        return 1.0;
+    }
+    const float *w = ctx->win + (size_t)j * wd->nx + (size_t)i;
+    const int32_t nx = (int32_t)wd->nx;
+    const double c0 = (double)w[0] - (double)bg;
+    const double xm = (double)w[-1] - (double)bg, xp = (double)w[1] - (double)bg;
+    const double ym = (double)w[-nx] - (double)bg, yp = (double)w[nx] - (double)bg;
+    if (w[0] < 0.0f || w[-1] < 0.0f || w[1] < 0.0f || w[-nx] < 0.0f || w[nx] < 0.0f ||
+        !(xm > 0.0 && xp > 0.0 && ym > 0.0 && yp > 0.0) ||
+        !(c0 > xm && c0 > xp && c0 > ym && c0 > yp)) {
+        return 1.0;
+    }
+    const double kx = log(c0 * c0 / (xm * xp)), ky = log(c0 * c0 / (ym * yp));
+    double s2 = 0.5 * (1.0 / kx + 1.0 / ky) - 1.0 / 12.0;
+    if (s2 < 0.09) {
+        s2 = 0.09;
+    } else if (s2 > 9.0) {
+        s2 = 9.0;
+    }
+    return sqrt(s2);
+}
+
 static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp)
 {
     window_t wd;
@@ -1412,14 +1677,13 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
     if (ap < 0.0) {
         ap = 0.0;
     }
-    // Initial width from the on-pixel moments is biased low by the threshold: start at
-    // 1 px, the middle of the designed range, and let the iterations adapt.
-    double s0 = 1.0;
     const double max_shift = (double)half;
     const starcal_centroid_method_t m = ctx->cfg.method;
     int done = 0;
     if (m == STARCAL_CENTROID_GAUSS_FIT) {
-        double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s0, (double)bg};
+        const double s_fit =
+            fit_start_sigma(ctx, &wd, (int32_t)sp->peak_x, (int32_t)sp->peak_y, bg);
+        double p[5] = {sp->spot.u_px, sp->spot.v_px, ap > 1.0 ? ap : 1.0, s_fit, (double)bg};
         if (fit_gauss(ctx, &wd, p, (double)noise, max_shift)) {
             sp->spot.u_px = p[0];
             sp->spot.v_px = p[1];
@@ -1433,7 +1697,10 @@ static void refine_spot(starcal_centroid_ctx_t *ctx, starcal_centroid_spot_t *sp
         }
     }
     if (!done && m != STARCAL_CENTROID_MEAN) {
-        double x = sp->spot.u_px, y = sp->spot.v_px, s = s0;
+        // Initial width from the on-pixel moments is biased low by the threshold: start
+        // at 1 px, the middle of the designed range, and let the iterations adapt (the
+        // fit starts from the peak's curvature, fit_start_sigma()).
+        double x = sp->spot.u_px, y = sp->spot.v_px, s = 1.0;
         if (windowed_centroid(ctx, &wd, (double)bg, &x, &y, &s, max_shift)) {
             sp->spot.u_px = x;
             sp->spot.v_px = y;
