@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "catgen.h"
+
 namespace starcal_sim {
 
 namespace {
@@ -136,6 +138,45 @@ Eigen::Quaterniond parse_rotation(const Obj &o, const char *q_key)
 }
 
 Eigen::Vector3d vec3(const std::vector<double> &v) { return Eigen::Vector3d(v[0], v[1], v[2]); }
+
+// `velocity`: {"profile": [[t_s, vx, vy, vz], ...]} (km/s) or {"orbit": {...}}.
+VelocitySpec parse_velocity(const Obj &o)
+{
+    VelocitySpec v;
+    if (o.has("profile") == o.has("orbit")) o.fail("profile", "give profile or orbit (one)");
+    if (o.has("profile")) {
+        const json &p = o.raw("profile");
+        if (!p.is_array() || p.empty()) o.fail("profile", "must be a non-empty array");
+        for (const auto &row : p) {
+            if (!row.is_array() || row.size() != 4)
+                o.fail("profile", "rows are [t_s, vx, vy, vz] in s and km/s");
+            double x[4];
+            for (size_t c = 0; c < 4; ++c) {
+                if (!row[c].is_number() || !std::isfinite(row[c].get<double>()))
+                    o.fail("profile", "rows must hold finite numbers");
+                x[c] = row[c].get<double>();
+            }
+            if (!v.profile.empty() && !(x[0] > v.profile.back().first))
+                o.fail("profile", "times must increase strictly");
+            const Eigen::Vector3d vel(x[1], x[2], x[3]);
+            if (!(vel.norm() < 1000.0)) o.fail("profile", "|v| must be below 1000 km/s");
+            v.profile.emplace_back(x[0], vel);
+        }
+    } else {
+        const Obj b = o.sub("orbit");
+        v.speed_km_s = b.num("speed_km_s", v.speed_km_s, 0.0, 100.0);
+        v.period_s = b.num("period_s", v.period_s, 1.0, 1e9);
+        v.inclination_rad = b.num("inclination_deg", 0.0, -180.0, 180.0) * kDeg;
+        v.raan_rad = b.num("raan_deg", 0.0, -360.0, 360.0) * kDeg;
+        v.arg_lat0_rad = b.num("arg_lat0_deg", 0.0, -360.0, 360.0) * kDeg;
+        if (b.has("base_km_s")) v.base_km_s = vec3(b.vec("base_km_s", 3));
+        if (!(v.base_km_s.norm() < 900.0)) b.fail("base_km_s", "|v| must be below 900 km/s");
+        v.step_s = b.num("step_s", v.step_s, 1e-3, 1e6);
+        b.done();
+    }
+    o.done();
+    return v;
+}
 
 }  // namespace
 
@@ -320,9 +361,39 @@ Scenario parse_scenario(const std::string &text, const std::string &source)
         sc.false_stars_per_frame = c.num("false_per_frame", 0.0, 0.0, 1000.0);
         sc.p_missed = c.num("p_missed", 0.0, 0.0, 1.0);
         sc.flux0_e_s = c.num("flux0_e_s", sc.flux0_e_s, 0.0, 1e15);
+        sc.flux_photon_noise = c.boolean("flux_photon_noise", false);
+        sc.flux_aperture_px = c.num("flux_aperture_px", sc.flux_aperture_px, 1.0, 1e6);
+        sc.flux_rel_sigma = c.num("flux_rel_sigma", 0.0, 0.0, 1.0);
         c.done();
     }
     if (root.has("observer_velocity_km_s")) sc.observer_velocity_km_s = vec3(root.vec("observer_velocity_km_s", 3));
+    if (root.has("velocity")) {
+        if (sc.observer_velocity_km_s)
+            root.fail("velocity", "give observer_velocity_km_s or velocity, not both");
+        sc.velocity = parse_velocity(root.sub("velocity"));
+    }
+    if (root.has("utc_t0")) {
+        sc.utc_t0 = root.str("utc_t0", "");
+        try {
+            (void)starcal_catgen::utc_iso8601_to_jd(sc.utc_t0);
+        } catch (const std::exception &e) {
+            root.fail("utc_t0", e.what());
+        }
+    }
+    if (root.has("site")) {
+        if (sc.utc_t0.empty()) root.fail("site", "requires utc_t0 (the UTC of t_s = 0)");
+        const Obj g = root.sub("site");
+        SiteSpec site;
+        site.lat_deg = g.num_req("lat_deg", -90.0, 90.0);
+        site.lon_deg = g.num_req("lon_deg", -360.0, 360.0);
+        site.height_m = g.num("height_m", 0.0, -500.0, 9000.0);
+        site.pressure_hpa = g.num("pressure_hpa", site.pressure_hpa, 0.0, 1100.0);
+        if (site.pressure_hpa != 0.0 && site.pressure_hpa < 100.0)
+            g.fail("pressure_hpa", "must be 0 (from height_m) or 100..1100");
+        site.temperature_c = g.num("temperature_c", site.temperature_c, -80.0, 60.0);
+        g.done();
+        sc.site = site;
+    }
     if (root.has("images")) {
         const Obj im = root.sub("images");
         ImageSpec &is = sc.images;

@@ -88,6 +88,29 @@ struct ImageSpec {
     bool noise = true;              // Poisson + read noise (false: expected values)
 };
 
+// Observer velocity over time (written to velocity.csv; CONVENTIONS §5).
+struct VelocitySpec {
+    // Knots (camera time t_s [s], ICRS velocity [km/s]); written as they are. Non-empty
+    // means a profile; else the circular orbit below, sampled every step_s.
+    std::vector<std::pair<double, Eigen::Vector3d>> profile;
+    double speed_km_s = 7.6;           // orbital speed
+    double period_s = 5550.0;          // orbital period
+    double inclination_rad = 0.0;      // of the orbit plane to the ICRS equator
+    double raan_rad = 0.0;             // ICRS right ascension of the ascending node
+    double arg_lat0_rad = 0.0;         // argument of latitude at t_s = 0
+    Eigen::Vector3d base_km_s{0, 0, 0};  // added (e.g. the Earth's barycentric velocity)
+    double step_s = 1.0;               // row spacing of velocity.csv
+};
+
+// Ground site (sensor.json `site`, with `utc_t0`): refraction of every star direction.
+struct SiteSpec {
+    // Degrees as written to sensor.json, so the dataset's reader converts exactly as the
+    // simulator did (lat_deg * pi / 180).
+    double lat_deg = 0.0, lon_deg = 0.0, height_m = 0.0;
+    double pressure_hpa = 1010.0;  // 0: estimated from height_m (starcal_catalog_refract)
+    double temperature_c = 10.0;
+};
+
 struct Scenario {
     std::string name = "custom";
     uint64_t seed = 1;
@@ -105,7 +128,16 @@ struct Scenario {
     double false_stars_per_frame = 0.0;  // exact count when integral, else Poisson mean
     double p_missed = 0.0;
     double flux0_e_s = 1.333e7;          // centroid flux = flux0 * exposure * 10^(-0.4 Hp)
-    std::optional<Eigen::Vector3d> observer_velocity_km_s;
+    // Flux noise of the centroid lists (off: the flux column is the expected value).
+    // Photon noise: Poisson(F) + Poisson(B) - B + N(0, n_ap read^2) with
+    // B = n_ap sky_e_px_s exposure (images block's sky and read noise), n_ap pixels.
+    bool flux_photon_noise = false;
+    double flux_aperture_px = 25.0;
+    double flux_rel_sigma = 0.0;         // extra multiplicative scatter, flux *= 1 + s N(0,1)
+    std::optional<Eigen::Vector3d> observer_velocity_km_s;  // constant velocity
+    std::optional<VelocitySpec> velocity;                   // velocity.csv (overrides)
+    std::optional<SiteSpec> site;        // ground data: refraction (needs utc_t0)
+    std::string utc_t0;                  // UTC of t_s = 0, "YYYY-MM-DDTHH:MM:SS[.f]Z"
     ImageSpec images;
 };
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <tuple>
 
 #include <opencv2/imgcodecs.hpp>
@@ -13,14 +14,16 @@
 #include "sim/render.h"
 #include "sim/trajectory.h"
 #include "sim/write.h"
+#include "catgen.h"
 #include "starcal_camera.h"
+#include "starcal_catalog.h"
 
 namespace starcal_sim {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kLightKmS = 299792.458;
+constexpr double kDeg = kPi / 180.0;
 
 // Random stream ids (one generator per purpose, so e.g. the gyro bias of a seed does
 // not change when the centroid noise changes).
@@ -33,6 +36,7 @@ enum Stream : uint64_t {
     kStreamImage = 6,
     kStreamAttitude = 7,
     kStreamHot = 8,
+    kStreamFlux = 9,
 };
 
 starcal_camera_t make_camera(const SensorSpec &s, const CameraParams &c)
@@ -97,25 +101,64 @@ struct Spot {
 
 const std::vector<Star> &scenario_stars(const Scenario &sc, bool merged)
 {
-    static std::map<std::tuple<std::string, double, double, double, double, double, double>,
+    static std::map<std::tuple<std::string, double, double, double>,
                     std::unique_ptr<std::vector<Star>>>
         cache;
-    const Eigen::Vector3d v = sc.observer_velocity_km_s.value_or(Eigen::Vector3d::Zero());
     const auto key = std::make_tuple(sc.hip2_path, sc.catalog_epoch_jyear, sc.sensor.mag_limit,
-                                     merged ? sc.merge_radius_rad : -1.0, v.x(), v.y(), v.z());
+                                     merged ? sc.merge_radius_rad : -1.0);
     auto it = cache.find(key);
     if (it != cache.end()) return *it->second;
     std::vector<Star> stars = sky_stars(sc.hip2_path, sc.catalog_epoch_jyear,
                                         sc.sensor.mag_limit, sc.merge_radius_rad, merged);
-    if (sc.observer_velocity_km_s) {
-        // Stellar aberration, first order in v/c: u' = normalize(u + v/c) (error below
-        // (v/c)^2 ~ 1e-9 rad at orbital speeds).
-        const Eigen::Vector3d beta = *sc.observer_velocity_km_s / kLightKmS;
-        for (Star &s : stars) s.u_i = (s.u_i + beta).normalized();
-    }
     auto ins = cache.emplace(key, std::make_unique<std::vector<Star>>(std::move(stars)));
     return *ins.first->second;
 }
+
+Eigen::Vector3d velocity_at(const std::vector<SimVelocity> &rows, double t)
+{
+    if (rows.empty()) throw std::invalid_argument("velocity_at: no rows");
+    if (t <= rows.front().t_s) return rows.front().v_km_s;
+    if (t >= rows.back().t_s) return rows.back().v_km_s;
+    const auto hi = std::upper_bound(rows.begin(), rows.end(), t,
+                                     [](double x, const SimVelocity &r) { return x < r.t_s; });
+    const auto lo = hi - 1;
+    const double a = (t - lo->t_s) / (hi->t_s - lo->t_s);
+    return lo->v_km_s + a * (hi->v_km_s - lo->v_km_s);
+}
+
+namespace {
+
+// velocity.csv rows of a scenario's `velocity` for frames in [t_first, t_last].
+std::vector<SimVelocity> velocity_rows(const VelocitySpec &v, double t_first, double t_last)
+{
+    std::vector<SimVelocity> rows;
+    if (!v.profile.empty()) {
+        for (const auto &k : v.profile) rows.push_back({k.first, k.second});
+        if (rows.size() > 1 && (rows.front().t_s > t_first || rows.back().t_s < t_last))
+            throw ScenarioError("velocity.profile must cover every frame's t_s (first row <= " +
+                                std::to_string(t_first) + ", last >= " +
+                                std::to_string(t_last) + ")");
+        return rows;
+    }
+    // Circular orbit: node direction e1, e2 90 deg ahead in the orbit plane; the velocity
+    // at argument of latitude a is V (-sin a e1 + cos a e2), a = a0 + 2 pi t / P.
+    const Eigen::Vector3d e1(std::cos(v.raan_rad), std::sin(v.raan_rad), 0.0);
+    const Eigen::Vector3d e2(-std::sin(v.raan_rad) * std::cos(v.inclination_rad),
+                             std::cos(v.raan_rad) * std::cos(v.inclination_rad),
+                             std::sin(v.inclination_rad));
+    // Rows at integer multiples of step_s, one step beyond the frames on each side.
+    const double k0 = std::floor(t_first / v.step_s) - 1.0;
+    const double k1 = std::ceil(t_last / v.step_s) + 1.0;
+    if (k1 - k0 > 1e7) throw ScenarioError("velocity.orbit.step_s: more than 1e7 rows");
+    for (double k = k0; k <= k1; k += 1.0) {
+        const double t = k * v.step_s;
+        const double a = v.arg_lat0_rad + 2.0 * kPi * t / v.period_s;
+        rows.push_back({t, v.base_km_s + v.speed_km_s * (-std::sin(a) * e1 + std::cos(a) * e2)});
+    }
+    return rows;
+}
+
+}  // namespace
 
 SimResult simulate(const Scenario &sc, const std::string &out_dir, const ProgressFn &progress)
 {
@@ -191,8 +234,67 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
         sc.mode == AttitudeMode::Table ? lab_star : scenario_stars(sc, false);
     const double cos_cone = std::cos(fov_cone_rad(ss));
 
+    // ---- apparent directions (CONVENTIONS §5), through the library's
+    // starcal_catalog_apparent: exact stellar aberration with the observer velocity at the
+    // frame's t_s (velocity.csv interpolated linearly, or the constant one), then
+    // Saemundsson refraction towards the site's zenith at the frame's UTC.
+    const double t_first = ss.frame0_t_s;
+    const double t_last = ss.frame0_t_s + static_cast<double>(nframes - 1) / ss.frame_rate_hz;
+    const bool apparent = sc.velocity || sc.observer_velocity_km_s || sc.site;
+    if (apparent && sc.mode == AttitudeMode::Table)
+        throw ScenarioError("table mode: a collimated star has no aberration or refraction "
+                            "(remove velocity, observer_velocity_km_s and site)");
+    if (sc.velocity) res.velocity = velocity_rows(*sc.velocity, t_first, t_last);
+    double jd_utc0 = 0.0;
+    starcal_site_t site{};
+    if (sc.site) {
+        if (sc.utc_t0.empty()) throw ScenarioError("site requires utc_t0");
+        jd_utc0 = starcal_catgen::utc_iso8601_to_jd(sc.utc_t0);
+        site.lat_rad = sc.site->lat_deg * kDeg;
+        site.lon_rad = sc.site->lon_deg * kDeg;
+        site.height_m = sc.site->height_m;
+        site.pressure_hpa = sc.site->pressure_hpa;
+        site.temperature_c = sc.site->temperature_c;
+        site.dut1_s = 0.0;  // sensor.json has no UT1 - UTC
+    }
+    // The apparent-direction corrections of the frame at t_s.
+    auto apparent_cfg = [&](double t_s) {
+        starcal_apparent_t a{};
+        const bool vel = sc.velocity || sc.observer_velocity_km_s;
+        if (vel) {
+            const Eigen::Vector3d v = sc.velocity ? velocity_at(res.velocity, t_s)
+                                                  : *sc.observer_velocity_km_s;
+            a.flags |= STARCAL_APPARENT_ABERRATION;
+            for (int i = 0; i < 3; ++i) a.v_obs_km_s[i] = v[i];
+        }
+        if (sc.site) {
+            a.flags |= STARCAL_APPARENT_REFRACTION;
+            a.site = site;
+            if (starcal_catalog_zenith(&site, jd_utc0 + t_s / 86400.0, a.zenith_i) != STARCAL_OK)
+                throw ScenarioError("site: zenith out of range (utc_t0 or latitude)");
+        }
+        return a;
+    };
+    // Apparent direction of u_i; false when the star is not observable (true elevation
+    // below -1 deg, outside the refraction formula).
+    auto apparent_dir = [](const starcal_apparent_t &a, const Eigen::Vector3d &u_i,
+                           Eigen::Vector3d &out) {
+        if (a.flags == 0u) {
+            out = u_i;
+            return true;
+        }
+        const double in[3] = {u_i.x(), u_i.y(), u_i.z()};
+        double o[3];
+        const starcal_status_t st = starcal_catalog_apparent(&a, in, o);
+        if (st == STARCAL_ERR_RANGE && (a.flags & STARCAL_APPARENT_REFRACTION)) return false;
+        if (st != STARCAL_OK) throw ScenarioError("observer velocity or site out of range");
+        out = Eigen::Vector3d(o[0], o[1], o[2]);
+        return true;
+    };
+
     Rng rng_noise(sc.seed, kStreamCentroid), rng_false(sc.seed, kStreamFalse),
-        rng_missed(sc.seed, kStreamMissed), rng_img(sc.seed, kStreamImage);
+        rng_missed(sc.seed, kStreamMissed), rng_img(sc.seed, kStreamImage),
+        rng_flux(sc.seed, kStreamFlux);
     std::vector<std::pair<int, int>> hot;
     if (sc.images.enabled) {
         Rng rh(sc.seed, kStreamHot);
@@ -222,6 +324,7 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
             att = [q](double) { return q; };
         }
         fr.q_si = att(fr.t_s).normalized();
+        const starcal_apparent_t app = apparent_cfg(fr.t_s);
         const Eigen::Vector3d z_i = fr.q_si.toRotationMatrix().row(2).transpose();
         const bool smear = sc.images.enabled;
 
@@ -253,9 +356,11 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
 
         std::vector<Spot> spots;
         std::vector<Eigen::Vector2d> track;
+        Eigen::Vector3d u_app;
         for (const Star &st : stars) {
             if (st.u_i.dot(z_i) < cos_cone && sc.mode != AttitudeMode::Table) continue;
-            if (!track_of(st.u_i, track)) continue;
+            if (!apparent_dir(app, st.u_i, u_app)) continue;
+            if (!track_of(u_app, track)) continue;
             Eigen::Vector2d mean = Eigen::Vector2d::Zero();
             for (const auto &p : track) mean += p;
             mean /= static_cast<double>(track.size());
@@ -302,6 +407,16 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
                 c.v_px += sc.centroid_noise_px * rng_noise.normal();
             }
             c.flux = s.flux;
+            if (sc.flux_photon_noise) {
+                // Aperture photometry of n_ap pixels with the background subtracted:
+                // star and sky photons Poisson, read noise per pixel.
+                const double b = sc.flux_aperture_px * sc.images.sky_e_px_s * ss.exposure_s;
+                c.flux = static_cast<double>(rng_flux.poisson(s.flux)) +
+                         (static_cast<double>(rng_flux.poisson(b)) - b) +
+                         std::sqrt(sc.flux_aperture_px) * sc.images.read_noise_e *
+                             rng_flux.normal();
+            }
+            if (sc.flux_rel_sigma > 0.0) c.flux *= 1.0 + sc.flux_rel_sigma * rng_flux.normal();
             c.hip = s.hip;
             res.centroids.push_back(c);
         }
@@ -315,7 +430,8 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
             for (const Star &st : render_stars) {
                 if (st.u_i.dot(z_i) < cos_cone && sc.mode != AttitudeMode::Table) continue;
                 RenderStar r;
-                if (!track_of(st.u_i, r.track)) continue;
+                if (!apparent_dir(app, st.u_i, u_app)) continue;
+                if (!track_of(u_app, r.track)) continue;
                 r.electrons = sc.flux0_e_s * ss.exposure_s *
                               std::pow(10.0, -0.4 * st.hp_mag);
                 rs.push_back(std::move(r));

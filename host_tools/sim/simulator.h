@@ -47,12 +47,19 @@ struct SimTable {
     double theta1_rad = 0, theta2_rad = 0;
 };
 
+// velocity.csv row: ICRS observer velocity at camera time t_s.
+struct SimVelocity {
+    double t_s = 0.0;
+    Eigen::Vector3d v_km_s{0, 0, 0};
+};
+
 struct SimResult {
     std::vector<SimFrame> frames;
     std::vector<SimCentroid> centroids;
     std::vector<SimGyro> gyro;        // empty without a gyro
     bool gyro_increments = false;
     std::vector<SimTable> table;      // lab data only
+    std::vector<SimVelocity> velocity;  // velocity.csv rows (scenario `velocity` only)
     Eigen::Vector3d gyro_bias_rad_s{0, 0, 0};
     // Summary.
     size_t observations = 0;          // real-star centroids
@@ -64,13 +71,18 @@ struct SimResult {
 // Called after each frame with (frames done, frames total).
 using ProgressFn = std::function<void(size_t, size_t)>;
 
+// Observer velocity at camera time t_s from velocity.csv rows: linear between rows, the
+// end rows' value outside them (CONVENTIONS §5). rows must not be empty.
+Eigen::Vector3d velocity_at(const std::vector<SimVelocity> &rows, double t_s);
+
 // Runs the scenario. out_dir empty: nothing is written (images need a directory).
 // Throws ScenarioError for an inconsistent scenario, std::runtime_error on I/O failure.
 SimResult simulate(const Scenario &sc, const std::string &out_dir,
                    const ProgressFn &progress = nullptr);
 
-// The star field a scenario uses (loaded, propagated, aberrated, merged); cached per
-// (path, epoch, limit) within the process.
+// The star field a scenario uses (loaded, propagated, merged; catalogue directions, the
+// per-frame aberration and refraction are applied by simulate); cached per
+// (path, epoch, limit, merge radius) within the process.
 const std::vector<Star> &scenario_stars(const Scenario &sc, bool merged);
 
 // Deterministic random streams: stream id -> independent 64-bit generator seeded from

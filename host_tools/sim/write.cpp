@@ -66,6 +66,28 @@ void write_result(const Scenario &sc, const SimResult &res, const std::string &d
         const Eigen::Vector3d &v = *sc.observer_velocity_km_s;
         s.observer_velocity_km_s = {{v.x(), v.y(), v.z()}};
     }
+    if (!res.velocity.empty()) {
+        // velocity.csv overrides it; sensor.json still gives the velocity at the data's
+        // mid-time (CONVENTIONS §5) for readers that take one velocity.
+        const Eigen::Vector3d v =
+            velocity_at(res.velocity, 0.5 * (res.frames.front().t_s + res.frames.back().t_s));
+        s.observer_velocity_km_s = {{v.x(), v.y(), v.z()}};
+        std::vector<starcal_io::Velocity> rows;
+        rows.reserve(res.velocity.size());
+        for (const SimVelocity &r : res.velocity)
+            rows.push_back({r.t_s, {{r.v_km_s.x(), r.v_km_s.y(), r.v_km_s.z()}}});
+        ds.velocity = std::move(rows);
+    }
+    if (!sc.utc_t0.empty()) s.utc_t0 = sc.utc_t0;
+    if (sc.site) {
+        starcal_io::SiteJson g;
+        g.lat_deg = sc.site->lat_deg;
+        g.lon_deg = sc.site->lon_deg;
+        g.height_m = sc.site->height_m;
+        g.pressure_hpa = sc.site->pressure_hpa;
+        g.temperature_c = sc.site->temperature_c;
+        s.site = g;
+    }
 
     ds.frames_have_image = sc.images.enabled;
     std::vector<starcal_io::TruthAttitude> att;
@@ -117,6 +139,20 @@ void write_result(const Scenario &sc, const SimResult &res, const std::string &d
     sim["p_missed"] = sc.p_missed;
     sim["frames"] = res.frames.size();
     sim["observations"] = res.observations;
+    if (sc.flux_photon_noise || sc.flux_rel_sigma > 0.0) {
+        nlohmann::ordered_json fn;
+        fn["photon_noise"] = sc.flux_photon_noise;
+        fn["aperture_px"] = sc.flux_aperture_px;
+        fn["sky_e_px_s"] = sc.images.sky_e_px_s;
+        fn["read_noise_e"] = sc.images.read_noise_e;
+        fn["rel_sigma"] = sc.flux_rel_sigma;
+        sim["flux_noise"] = fn;
+    }
+    if (sc.observer_velocity_km_s || !res.velocity.empty() || sc.site) {
+        sim["apparent"] = "starcal_catalog_apparent: exact aberration with the velocity at "
+                          "each frame's t_s, then Saemundsson refraction towards the zenith "
+                          "at utc_t0 + t_s (dut1 = 0)";
+    }
     sim["centroid_position"] = sc.images.enabled && sc.mode == AttitudeMode::Trajectory
                                    ? "mean of the smeared PSF over the exposure"
                                    : "instantaneous position at the frame's t_s";
