@@ -2,6 +2,7 @@
 // true attitude through the CONVENTIONS §4 formula computed here (sim_test_util.h), to
 // TOL_REPROJ_PX; every visible star is listed; rolling shutter and the rotation table
 // follow their documented models; identical seeds give byte-identical datasets.
+// Aberration and refraction: test_sim_apparent.cpp.
 #include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -154,39 +155,6 @@ void test_rolling_shutter()
     simtest::remove_dir(dir);
 }
 
-// Observer velocity: stellar aberration u' = normalize(u + v/c) before projection.
-void test_aberration()
-{
-    starcal_sim::Scenario sc = starcal_sim::preset_scenario("paper");
-    sc.sensor.frames = 15;
-    sc.centroid_noise_px = 0.0;
-    const Eigen::Vector3d v(-12.0, 25.0, 9.0);  // km/s, ICRS
-    sc.observer_velocity_km_s = v;
-    const std::string dir = simtest::scratch_dir("aberr");
-    starcal_sim::simulate(sc, dir);
-    const starcal_io::Dataset ds = starcal_io::read_dataset(dir);
-    check(ds.sensor.observer_velocity_km_s.has_value() &&
-              (*ds.sensor.observer_velocity_km_s)[1] == 25.0,
-          "sensor.json carries observer_velocity_km_s");
-    std::map<int64_t, Eigen::Matrix3d> c_si;
-    for (const auto &a : *ds.truth_attitude) c_si[a.frame] = simtest::rot(a.q_si);
-    double worst = 0.0, shift = 0.0;
-    for (const auto &c : *ds.centroids) {
-        const Eigen::Vector3d u = true_direction(*c.hip, sc.sensor.mag_limit, sc.merge_radius_rad);
-        const Eigen::Vector3d ua = (u + v / 299792.458).normalized();
-        const auto &cam = ds.truth->camera;
-        const Eigen::Vector2d uv = simtest::project(cam, ds.sensor.pitch_mm[0], ds.sensor.pitch_mm[1],
-                                                    c_si.at(c.frame) * ua);
-        const Eigen::Vector2d u0 = simtest::project(cam, ds.sensor.pitch_mm[0], ds.sensor.pitch_mm[1],
-                                                    c_si.at(c.frame) * u);
-        worst = std::max(worst, (uv - Eigen::Vector2d(c.u_px, c.v_px)).norm());
-        shift = std::max(shift, (uv - u0).norm());
-    }
-    check(worst < TOL_REPROJ_PX, fmt("aberrated reprojection error %.3g px", worst));
-    check(shift > 0.2, fmt("aberration moves spots (max %.3g px)", shift));
-    simtest::remove_dir(dir);
-}
-
 // Rotation table (docs/scenario.md, eq. 4): s_S = C_SR Ry(-theta2) Rx(-theta1) l_B.
 void test_lab_table()
 {
@@ -324,7 +292,6 @@ int main()
 {
     test_reprojection_paper();
     test_rolling_shutter();
-    test_aberration();
     test_lab_table();
     test_determinism();
     test_scenario_file();

@@ -2,7 +2,7 @@
 # formula, gyro integration and noise statistics, rendered frames, and the comparison
 # with the independent simulator's samples.
 if(TARGET starcal_host AND TARGET starcal_catgen)
-  set(_sim_tests test_sim_geometry test_sim_gyro test_sim_render)
+  set(_sim_tests test_sim_geometry test_sim_gyro test_sim_render test_sim_apparent)
   # Samples of the independent simulator, kept in the repository (tests/data/samples).
   set(_sim_samples ${PROJECT_SOURCE_DIR}/tests/data/samples)
   if(EXISTS ${_sim_samples}/paper_sample/centroids.csv)
