@@ -1,6 +1,7 @@
 // Rendered frames: the brightness-weighted centroid of an isolated noise-free star (static
 // and motion-smeared) equals its truth centroid to TOL_CENTROID_PX; with noise, the
-// background mean/variance and the hot pixels match the configuration.
+// background mean/variance, the hot pixels, a star's photon noise and the centroid
+// lists' flux noise match the configuration.
 #include <algorithm>
 #include <opencv2/imgcodecs.hpp>
 
@@ -180,6 +181,128 @@ void test_noise_statistics()
     simtest::remove_dir(dir);
 }
 
+// Sample mean, variance and the standard errors of both.
+struct Moments {
+    double mean = 0, var = 0, se_mean = 0, se_var = 0;
+};
+
+Moments moments(const std::vector<double> &x)
+{
+    Moments m;
+    const double n = static_cast<double>(x.size());
+    for (double v : x) m.mean += v;
+    m.mean /= n;
+    double s2 = 0, s4 = 0;
+    for (double v : x) {
+        s2 += (v - m.mean) * (v - m.mean);
+        s4 += std::pow(v - m.mean, 4);
+    }
+    m.var = s2 / (n - 1.0);
+    m.se_mean = std::sqrt(m.var / n);
+    m.se_var = std::sqrt((s4 / n - m.var * m.var) / n);
+    return m;
+}
+
+// A single star of known magnitude, many frames: the lab preset with `repeats` frames
+// per table position (every spot has the same expected flux F).
+starcal_sim::Scenario one_star(double hp, uint32_t repeats)
+{
+    starcal_sim::Scenario sc = starcal_sim::preset_scenario("lab");
+    sc.table.spot_hp = hp;
+    sc.table.repeats = repeats;
+    sc.centroid_noise_px = 0.0;
+    return sc;
+}
+
+// centroids.csv flux: expected value without flux noise; with photon noise the measured
+// aperture flux has mean F and variance F + n_ap (sky exposure + read^2); the relative
+// scatter option adds sigma_rel F.
+void test_flux_column()
+{
+    starcal_sim::Scenario sc = one_star(8.0, 20);
+    const double f = sc.flux0_e_s * sc.sensor.exposure_s * std::pow(10.0, -0.4 * 8.0);
+    {
+        const auto r = starcal_sim::simulate(sc, "");
+        bool exact = !r.centroids.empty();
+        for (const auto &c : r.centroids) exact = exact && c.flux == f;
+        check(exact, "without flux noise the flux column is flux0 * exposure * 10^(-0.4 Hp)");
+    }
+    sc.flux_photon_noise = true;
+    const auto r = starcal_sim::simulate(sc, "");
+    std::vector<double> x;
+    for (const auto &c : r.centroids) x.push_back(c.flux);
+    const Moments m = moments(x);
+    const auto &im = sc.images;
+    const double e_var =
+        f + sc.flux_aperture_px * (im.sky_e_px_s * sc.sensor.exposure_s + im.read_noise_e * im.read_noise_e);
+    check(x.size() > 3000, "enough lab frames");
+    check(std::fabs(m.mean - f) < kSigmaBound * m.se_mean,
+          fmt("flux mean %.2f e-, expected %.2f", m.mean, f));
+    check(std::fabs(m.var - e_var) < kSigmaBound * m.se_var,
+          fmt("flux variance %.1f e-^2, expected %.1f", m.var, e_var));
+    std::printf("flux photon noise (%zu spots): mean %.1f (F %.1f) e-, variance %.0f (expected "
+                "%.0f = F + n_ap (sky t + read^2)) e-^2\n",
+                x.size(), m.mean, f, m.var, e_var);
+
+    sc.flux_photon_noise = false;
+    sc.flux_rel_sigma = 0.02;
+    const auto q = starcal_sim::simulate(sc, "");
+    x.clear();
+    for (const auto &c : q.centroids) x.push_back(c.flux / f - 1.0);
+    const Moments mr = moments(x);
+    const double sd = std::sqrt(mr.var), se_sd = mr.se_var / (2.0 * sd);
+    check(std::fabs(mr.mean) < kSigmaBound * mr.se_mean && std::fabs(sd - 0.02) < kSigmaBound * se_sd,
+          fmt("relative flux scatter mean %.2g, sd %.4f (configured 0.02)", mr.mean, sd));
+    // Flux noise draws its own random stream: positions and ids are unchanged.
+    bool same = q.centroids.size() == r.centroids.size();
+    for (size_t i = 0; same && i < q.centroids.size(); ++i)
+        same = q.centroids[i].u_px == r.centroids[i].u_px && q.centroids[i].hip == r.centroids[i].hip;
+    check(same, "flux noise leaves positions unchanged");
+}
+
+// Rendered star pixels carry photon noise: over many frames of one static star on a
+// small detector, the background-subtracted electrons in a 9x9 box have mean F and
+// variance F + n (sky exposure + read^2) + n gain^2 / 12 (DN rounding).
+void test_star_photon_noise()
+{
+    starcal_sim::Scenario sc = one_star(4.0, 1000);
+    sc.sensor.width = sc.sensor.height = 128;
+    sc.sensor.camera_true.cx = sc.sensor.camera_true.cy = 63.5;
+    sc.sensor.camera_initial = sc.sensor.camera_true;
+    sc.table.grid = 1;
+    sc.table.theta_max_rad = 0.0;
+    sc.images = clean_images();
+    sc.images.noise = true;
+    const std::string dir = simtest::scratch_dir("render_photon");
+    starcal_sim::simulate(sc, dir);
+    const starcal_io::Dataset ds = starcal_io::read_dataset(dir);
+    const auto &im = sc.images;
+    const double f = sc.flux0_e_s * sc.sensor.exposure_s * std::pow(10.0, -0.4 * 4.0);
+    constexpr int kHalf = 4;  // 9x9 box: PSF mass outside < 2e-5 at sigma 1 px
+    const double npx = (2 * kHalf + 1) * (2 * kHalf + 1);
+    std::vector<double> x;
+    for (const auto &c : *ds.centroids) {
+        const cv::Mat img = load(dir, ds.frames.at(static_cast<size_t>(c.frame)));
+        const int u0 = static_cast<int>(std::lround(c.u_px)), v0 = static_cast<int>(std::lround(c.v_px));
+        double dn = 0.0;
+        for (int v = v0 - kHalf; v <= v0 + kHalf; ++v)
+            for (int u = u0 - kHalf; u <= u0 + kHalf; ++u) dn += img.at<uint16_t>(v, u) - background_dn(sc);
+        x.push_back(dn * im.gain_e_dn);
+    }
+    const Moments m = moments(x);
+    const double e_var = f + npx * (im.sky_e_px_s * sc.sensor.exposure_s + im.read_noise_e * im.read_noise_e) +
+                         npx * im.gain_e_dn * im.gain_e_dn / 12.0;
+    check(x.size() == 1000, fmt("%.0f frames of the star", double(x.size())));
+    check(std::fabs(m.mean - f) < kSigmaBound * m.se_mean + 2e-5 * f,
+          fmt("star electrons mean %.1f, expected %.1f", m.mean, f));
+    check(std::fabs(m.var - e_var) < kSigmaBound * m.se_var,
+          fmt("star electrons variance %.0f, expected %.0f", m.var, e_var));
+    std::printf("rendered star photon noise (%zu frames): mean %.1f (F %.1f) e-, variance %.0f "
+                "(expected %.0f) e-^2\n",
+                x.size(), m.mean, f, m.var, e_var);
+    simtest::remove_dir(dir);
+}
+
 }  // namespace
 
 int main()
@@ -187,6 +310,8 @@ int main()
     test_static_star();
     test_smeared_stars();
     test_noise_statistics();
+    test_flux_column();
+    test_star_photon_noise();
     if (simtest::g_failures == 0) std::printf("PASS test_sim_render\n");
     return simtest::g_failures == 0 ? 0 : 1;
 }
