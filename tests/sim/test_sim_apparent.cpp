@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "catgen.h"
 #include "sim/scenario.h"
@@ -29,6 +30,7 @@ constexpr double TOL_REPROJ_PX = 1e-9;
 // Hand-computed refraction values are rounded to 1e-6".
 constexpr double TOL_REFRACTION_ARCSEC = 2e-6;
 constexpr double TOL_VELOCITY_KM_S = 1e-12;
+constexpr double TOL_IMAGE_CENTROID_PX = 0.01;  // the issue's rendered-centroid bound
 
 struct CatStar {
     Eigen::Vector3d u;
@@ -223,6 +225,49 @@ void test_ground_site()
                 "%.2f..%.2f px, worst reprojection %.3g px\n",
                 n, elev_min, elev_max, shift_min, shift_max, worst);
     simtest::remove_dir(dir);
+
+    // Rendered frames use the same refracted directions: an isolated bright star's
+    // brightness-weighted centroid (noise-free image) equals its centroids.csv position.
+    starcal_sim::Scenario si = sc;
+    si.sensor.frames = 2;
+    si.images.enabled = true;
+    si.images.noise = false;
+    si.images.hot_pixels = 0;
+    si.flux0_e_s *= 20.0;  // bright enough that 1-DN rounding stays negligible
+    const std::string dir_img = simtest::scratch_dir("ground_img");
+    starcal_sim::simulate(si, dir_img);
+    const starcal_io::Dataset di = starcal_io::read_dataset(dir_img);
+    const double bg = si.images.dark_offset_dn + si.images.sky_e_px_s * si.sensor.exposure_s /
+                                                     si.images.gain_e_dn;
+    double worst_img = 0.0;
+    size_t n_img = 0;
+    for (const auto &c : *di.centroids) {
+        if (c.flux < 5e4 || c.u_px < 25 || c.v_px < 25 || c.u_px > 998 || c.v_px > 998) continue;
+        bool isolated = true;
+        for (const auto &o : *di.centroids)
+            if (&o != &c && o.frame == c.frame && std::hypot(o.u_px - c.u_px, o.v_px - c.v_px) < 30)
+                isolated = false;
+        if (!isolated) continue;
+        const cv::Mat img = cv::imread(dir_img + "/" + di.frames.at(static_cast<size_t>(c.frame)).image,
+                                       cv::IMREAD_UNCHANGED);
+        const int u0 = static_cast<int>(std::lround(c.u_px)), v0 = static_cast<int>(std::lround(c.v_px));
+        double sw = 0, su = 0, sv = 0;
+        for (int v = v0 - 12; v <= v0 + 12; ++v)
+            for (int u = u0 - 12; u <= u0 + 12; ++u) {
+                const double x = img.at<uint16_t>(v, u) - bg;
+                sw += x;
+                su += x * u;
+                sv += x * v;
+            }
+        worst_img = std::max(worst_img, std::hypot(su / sw - c.u_px, sv / sw - c.v_px));
+        ++n_img;
+    }
+    check(n_img >= 10, fmt("%.0f isolated bright stars in the ground images", double(n_img)));
+    check(worst_img < TOL_IMAGE_CENTROID_PX,
+          fmt("ground images: brightness-weighted centroid vs list %.3g px", worst_img));
+    std::printf("ground images: %zu stars, brightness-weighted centroid vs list %.3g px\n", n_img,
+                worst_img);
+    simtest::remove_dir(dir_img);
 
     // A site without utc_t0 is rejected with the JSON path.
     std::string msg;
