@@ -124,6 +124,78 @@ void test_paper_sample()
     simtest::remove_dir(dir);
 }
 
+// Flux and gyro noise statistics against the sample's: the sample's flux scatter is
+// multiplicative (about 2 %, the same at every brightness), which flux_rel_sigma = 0.02
+// reproduces; the gyro noise about the true rates has the same per-axis mean (the drawn
+// bias) and standard deviation (ARW / sqrt(dt)) in both.
+void test_paper_sample_noise()
+{
+    const starcal_io::Dataset ref = starcal_io::read_dataset(STARCAL_SAMPLES_DIR "/paper_sample");
+    starcal_sim::Scenario sc = starcal_sim::preset_scenario("paper");
+    sc.flux_rel_sigma = 0.02;
+    const starcal_sim::SimResult noisy = starcal_sim::simulate(sc, "");
+    starcal_sim::Scenario clean = sc;
+    clean.flux_rel_sigma = 0.0;
+    clean.centroid_noise_px = 0.0;
+    clean.gyro.bias_fixed_rad_s = Eigen::Vector3d::Zero();
+    clean.gyro.arw_rad_rts = 0.0;
+    const starcal_sim::SimResult truth = starcal_sim::simulate(clean, "");
+
+    std::map<std::pair<uint32_t, uint32_t>, double> expected;
+    for (const auto &c : truth.centroids) expected[{c.frame, c.hip}] = c.flux;
+    std::vector<double> rel_ref, rel_me;
+    for (const auto &c : *ref.centroids) {
+        auto it = expected.find({static_cast<uint32_t>(c.frame), *c.hip});
+        if (it != expected.end()) rel_ref.push_back(c.flux / it->second - 1.0);
+    }
+    for (const auto &c : noisy.centroids) rel_me.push_back(c.flux / expected.at({c.frame, c.hip}) - 1.0);
+    auto sd = [](const std::vector<double> &x) {
+        double m = 0, s2 = 0;
+        for (double v : x) m += v;
+        m /= static_cast<double>(x.size());
+        for (double v : x) s2 += (v - m) * (v - m);
+        return std::sqrt(s2 / static_cast<double>(x.size() - 1));
+    };
+    const double sd_ref = sd(rel_ref), sd_me = sd(rel_me);
+    const double se = std::hypot(sd_ref / std::sqrt(2.0 * double(rel_ref.size())), sd_me / std::sqrt(2.0 * double(rel_me.size())));
+    check(rel_ref.size() > 5000 && std::fabs(sd_ref - sd_me) < 4.0 * se,
+          fmt("relative flux scatter %.4f vs the sample's %.4f", sd_me, sd_ref));
+
+    // Gyro: residuals about the true rates at the common stamps.
+    std::map<long long, Eigen::Vector3d> w_true;
+    for (const auto &g : truth.gyro) w_true[std::llround(g.t_s * 1e6)] = g.w;
+    const double sigma = sc.gyro.arw_rad_rts / std::sqrt(1.0 / sc.gyro.rate_hz);
+    double worst_sd = 0.0;
+    for (int ax = 0; ax < 3; ++ax) {
+        std::vector<double> a, b;
+        for (const auto &g : *ref.gyro) {
+            auto it = w_true.find(std::llround(g.t_s * 1e6));
+            if (it != w_true.end()) a.push_back(g.w[static_cast<size_t>(ax)] - it->second[ax]);
+        }
+        for (const auto &g : noisy.gyro) b.push_back(g.w[ax] - w_true.at(std::llround(g.t_s * 1e6))[ax]);
+        double ma = 0, mb = 0;
+        for (double v : a) ma += v;
+        for (double v : b) mb += v;
+        ma /= static_cast<double>(a.size());
+        mb /= static_cast<double>(b.size());
+        const double sa = sd(a), sb = sd(b);
+        // Means: the drawn biases (truth.json) within the noise's standard error.
+        check(a.size() > 9000 &&
+                  std::fabs(ma - (*ref.truth->gyro_bias_rad_s)[static_cast<size_t>(ax)]) <
+                      4.0 * sa / std::sqrt(double(a.size())),
+              fmt("sample gyro axis %.0f mean residual %.3g rad/s vs its bias", ax, ma));
+        check(std::fabs(mb - noisy.gyro_bias_rad_s[ax]) < 4.0 * sb / std::sqrt(double(b.size())),
+              fmt("our gyro axis %.0f mean residual %.3g rad/s vs our bias", ax, mb));
+        const double se_sd = sigma / std::sqrt(2.0 * double(a.size())) * std::sqrt(2.0);
+        check(std::fabs(sa - sb) < 4.0 * se_sd,
+              fmt("gyro noise sd %.4g (ours) vs %.4g (sample) rad/s", sb, sa));
+        worst_sd = std::max(worst_sd, std::fabs(sa / sigma - 1.0));
+    }
+    std::printf("paper noise vs sample: relative flux sd %.4f vs %.4f; gyro noise sd within "
+                "%.2f %% of ARW/sqrt(dt) in the sample\n",
+                sd_me, sd_ref, 100.0 * worst_sd);
+}
+
 struct LisStats {
     double mean_real = 0, sd_real = 0, mean_false = 0, resid_sd = 0;
     size_t frames = 0;
@@ -208,6 +280,7 @@ void test_lis_sample()
 int main()
 {
     test_paper_sample();
+    test_paper_sample_noise();
     test_lis_sample();
     if (simtest::g_failures == 0) std::printf("PASS test_sim_samples\n");
     return simtest::g_failures == 0 ? 0 : 1;
