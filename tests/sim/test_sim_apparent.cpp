@@ -419,6 +419,60 @@ void test_velocity_profile()
           "non-increasing profile: " + msg);
 }
 
+// The example scenario files quoted in docs/scenario.md run and read back; conflicting
+// keys are refused with their JSON path.
+void test_scenario_files()
+{
+    for (const char *name : {"ground.json", "orbit.json"}) {
+        const starcal_sim::Scenario sc =
+            starcal_sim::load_scenario_file(std::string(STARCAL_SIM_TEST_DATA "/") + name);
+        const std::string dir = simtest::scratch_dir(name);
+        const starcal_sim::SimResult r = starcal_sim::simulate(sc, dir);
+        const starcal_io::Dataset ds = starcal_io::read_dataset(dir);
+        check(ds.centroids && ds.centroids->size() == r.centroids.size() && !r.centroids.empty(),
+              std::string(name) + ": dataset reads back");
+        if (sc.site) check(ds.sensor.site.has_value(), std::string(name) + ": site written");
+        if (sc.velocity)
+            check(ds.velocity && ds.velocity->size() == r.velocity.size() && r.velocity.size() > 90,
+                  std::string(name) + ": velocity.csv written");
+        simtest::remove_dir(dir);
+    }
+    struct Bad {
+        const char *json, *expect;
+    } bad[] = {
+        {R"({"sensor": {"camera_true": {"f_mm": 25}}, "attitude": {"mode": "random"},
+             "observer_velocity_km_s": [1, 2, 3], "velocity": {"orbit": {}}})",
+         "$.velocity: give observer_velocity_km_s or velocity, not both"},
+        {R"({"sensor": {"camera_true": {"f_mm": 25}}, "attitude": {"mode": "random"},
+             "velocity": {"orbit": {}, "profile": [[0, 1, 2, 3]]}})",
+         "$.velocity.profile: give profile or orbit (one)"},
+        {R"({"sensor": {"camera_true": {"f_mm": 25}}, "attitude": {"mode": "random"},
+             "utc_t0": "2026-13-01T00:00:00Z"})",
+         "$.utc_t0:"},
+        {R"({"sensor": {"camera_true": {"f_mm": 25}}, "attitude": {"mode": "random"},
+             "utc_t0": "2026-12-01T00:00:00Z", "site": {"lat_deg": 10, "lon_deg": 0, "pressure_hpa": 50}})",
+         "$.site.pressure_hpa: must be 0 (from height_m) or 100..1100"},
+    };
+    for (const Bad &b : bad) {
+        std::string msg;
+        try {
+            (void)starcal_sim::parse_scenario(b.json, "bad.json");
+        } catch (const starcal_sim::ScenarioError &e) {
+            msg = e.what();
+        }
+        check(msg.find(b.expect) != std::string::npos, "scenario error '" + msg + "' should contain '" + b.expect + "'");
+    }
+    starcal_sim::Scenario lab = starcal_sim::preset_scenario("lab");
+    lab.observer_velocity_km_s = Eigen::Vector3d(1, 2, 3);
+    std::string msg;
+    try {
+        (void)starcal_sim::simulate(lab, "");
+    } catch (const starcal_sim::ScenarioError &e) {
+        msg = e.what();
+    }
+    check(msg.find("table mode") != std::string::npos, "lab with a velocity refused: " + msg);
+}
+
 }  // namespace
 
 int main()
@@ -428,6 +482,7 @@ int main()
     test_constant_velocity();
     test_orbit_velocity();
     test_velocity_profile();
+    test_scenario_files();
     if (simtest::g_failures == 0) std::printf("PASS test_sim_apparent\n");
     return simtest::g_failures == 0 ? 0 : 1;
 }
