@@ -420,6 +420,13 @@ SimResult simulate(const Scenario &sc, const std::string &out_dir, const Progres
             c.hip = s.hip;
             res.centroids.push_back(c);
         }
+        if (sc.flux_photon_noise || sc.flux_rel_sigma > 0.0) {
+            // Brightest first by the measured flux, as a detector lists its spots.
+            std::stable_sort(res.centroids.end() - static_cast<std::ptrdiff_t>(spots.size()),
+                             res.centroids.end(), [](const SimCentroid &a, const SimCentroid &b) {
+                                 return a.flux > b.flux;
+                             });
+        }
         res.observations += fr.n_stars;
         stars_sum += fr.n_stars;
         res.stars_min = std::min(res.stars_min, fr.n_stars);

@@ -8,6 +8,7 @@
 // dataset's readers use; tested against Meeus + IAU 1976 in tests/catalog).
 #include <algorithm>
 #include <map>
+#include <tuple>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -53,6 +54,11 @@ const std::map<uint32_t, CatStar> &catalogue()
 // Catalogue direction of a centroid's star (flux-weighted with merged companions).
 Eigen::Vector3d true_direction(uint32_t hip, double mag_limit, double merge_rad)
 {
+    // Memoised per (hip, limit, radius): the catalogue scan is the test's hot loop.
+    static std::map<std::tuple<uint32_t, double, double>, Eigen::Vector3d> memo;
+    const auto key = std::make_tuple(hip, mag_limit, merge_rad);
+    const auto m = memo.find(key);
+    if (m != memo.end()) return m->second;
     const auto &cat = catalogue();
     const CatStar &s = cat.at(hip);
     Eigen::Vector3d sum = std::pow(10.0, -0.4 * s.hp) * s.u;
@@ -61,7 +67,7 @@ Eigen::Vector3d true_direction(uint32_t hip, double mag_limit, double merge_rad)
         if (std::acos(std::min(1.0, kv.second.u.dot(s.u))) < merge_rad)
             sum += std::pow(10.0, -0.4 * kv.second.hp) * kv.second.u;
     }
-    return sum.normalized();
+    return memo[key] = sum.normalized();
 }
 
 // Saemundsson 1986 with Meeus' zero-at-zenith offset and P/T factor (Astronomical

@@ -5,6 +5,7 @@
 // Aberration and refraction: test_sim_apparent.cpp.
 #include <algorithm>
 #include <map>
+#include <tuple>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -44,6 +45,11 @@ const std::map<uint32_t, CatStar> &catalogue()
 // it and its companions within the merge radius (CONVENTIONS §5 / catalogue rule).
 Eigen::Vector3d true_direction(uint32_t hip, double mag_limit, double merge_rad)
 {
+    // Memoised per (hip, limit, radius): the catalogue scan is the test's hot loop.
+    static std::map<std::tuple<uint32_t, double, double>, Eigen::Vector3d> memo;
+    const auto key = std::make_tuple(hip, mag_limit, merge_rad);
+    const auto m = memo.find(key);
+    if (m != memo.end()) return m->second;
     const auto &cat = catalogue();
     const CatStar &s = cat.at(hip);
     Eigen::Vector3d sum = std::pow(10.0, -0.4 * s.hp) * s.u;
@@ -52,7 +58,7 @@ Eigen::Vector3d true_direction(uint32_t hip, double mag_limit, double merge_rad)
         if (std::acos(std::min(1.0, kv.second.u.dot(s.u))) < merge_rad)
             sum += std::pow(10.0, -0.4 * kv.second.hp) * kv.second.u;
     }
-    return sum.normalized();
+    return memo[key] = sum.normalized();
 }
 
 void test_reprojection_paper()

@@ -149,6 +149,12 @@ void test_paper_sample_noise()
         if (it != expected.end()) rel_ref.push_back(c.flux / it->second - 1.0);
     }
     for (const auto &c : noisy.centroids) rel_me.push_back(c.flux / expected.at({c.frame, c.hip}) - 1.0);
+    bool ordered = true;  // brightest first by the noisy flux, as in the sample
+    for (size_t i = 1; i < noisy.centroids.size(); ++i)
+        if (noisy.centroids[i].frame == noisy.centroids[i - 1].frame &&
+            noisy.centroids[i].flux > noisy.centroids[i - 1].flux)
+            ordered = false;
+    check(ordered, "noisy fluxes listed brightest first");
     auto sd = [](const std::vector<double> &x) {
         double m = 0, s2 = 0;
         for (double v : x) m += v;
