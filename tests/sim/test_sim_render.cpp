@@ -266,8 +266,9 @@ void test_flux_column()
 void test_star_photon_noise()
 {
     starcal_sim::Scenario sc = one_star(4.0, 1000);
-    sc.sensor.width = sc.sensor.height = 128;
-    sc.sensor.camera_true.cx = sc.sensor.camera_true.cy = 63.5;
+    sc.sensor.width = sc.sensor.height = 48;
+    sc.sensor.camera_true.cx = sc.sensor.camera_true.cy = 23.5;
+    sc.table.gamma_rad = 89.9 * 3.14159265358979323846 / 180.0;  // spot ~7 px off centre
     sc.sensor.camera_initial = sc.sensor.camera_true;
     sc.table.grid = 1;
     sc.table.theta_max_rad = 0.0;
