@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -173,20 +174,24 @@ starcal_camera_t camera_from(const starcal_io::SensorJson &s, const std::string 
     return cam;
 }
 
-// Catalogue directions as the solver saw them (aberrated when the dataset says so).
+// Catalogue directions as the solver saw them: made apparent (aberration with the
+// constant or interpolated observer velocity, refraction at a ground site) at the frame's
+// time, through the same configuration and lib function the solver uses.
 struct Sky {
     const starcal_catalog_t *cat;
-    bool aberrate;
-    double v_km_s[3];
-    bool unit(uint16_t star, double u[3]) const
+    starcal_sensor_config_t app;  // only its apparent-direction fields are set and used
+    bool unit(uint16_t star, int64_t t_us, double u[3]) const
     {
         if (starcal_catalog_unit(cat, star, u) != STARCAL_OK) return false;
-        if (aberrate && starcal_catalog_aberrate(u, v_km_s, u) != STARCAL_OK) return false;
-        return true;
+        if (!app.has_velocity && !app.has_site) return true;
+        starcal_apparent_t a;
+        return starcal_sensor_apparent(&app, t_us, &a) == STARCAL_OK &&
+               starcal_catalog_apparent(&a, u, u) == STARCAL_OK;
     }
 };
 
 struct FrameObs {
+    int64_t t_us = 0;
     std::vector<starcal_obs_t> obs;
 };
 
@@ -207,7 +212,7 @@ std::vector<starcal_report::ResidualVector> refit_residuals(const starcal_camera
             starcal_attitude_obs_t o{};
             if (starcal_camera_unproject(&cam, f.obs[i].u_px, f.obs[i].v_px, o.b_s) != STARCAL_OK)
                 continue;
-            if (!sky.unit(f.obs[i].star, o.r_i)) continue;
+            if (!sky.unit(f.obs[i].star, f.t_us, o.r_i)) continue;
             o.sigma_rad = sig_rad;
             ao.push_back(o);
             idx.push_back(i);
@@ -279,6 +284,62 @@ void add_spots_sorted(std::vector<starcal_spot_t> &spots)
 
 int64_t to_us(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e6)); }
 
+// The dataset's apparent-direction corrections (CONVENTIONS §5) as sensor configuration:
+// velocity.csv (overrides observer_velocity_km_s), the constant velocity, a ground site.
+void apparent_config(const starcal_io::Dataset &ds, starcal_sensor_config_t &c)
+{
+    c.has_velocity = 0u;
+    c.n_velocity_rows = 0u;
+    c.has_site = 0u;
+    const starcal_io::SensorJson &sj = ds.sensor;
+    if (ds.velocity && !ds.velocity->empty()) {
+        // The rows that bracket the frames, thinned uniformly (the last kept) when more
+        // than the sensor's table holds: at 1 s rows thinned to 2-4 s the interpolation
+        // error of a low-orbit velocity is < 20 m/s (< 0.015" of aberration).
+        const std::vector<starcal_io::Velocity> &all = *ds.velocity;
+        size_t lo = 0, hi = all.size() - 1;
+        if (!ds.frames.empty()) {
+            const double t0 = ds.frames.front().t_s, t1 = ds.frames.back().t_s;
+            while (lo + 1 < all.size() && all[lo + 1].t_s <= t0) ++lo;
+            while (hi > lo + 1 && all[hi - 1].t_s >= t1) --hi;
+        }
+        const size_t n = hi - lo + 1, cap = STARCAL_SENSOR_MAX_VELOCITY_ROWS;
+        const size_t step = (n + cap - 2) / (cap - 1);  // ceil((n - 1) / (cap - 1))
+        std::vector<starcal_io::Velocity> rows;
+        for (size_t k = lo; k < hi; k += std::max<size_t>(step, 1)) rows.push_back(all[k]);
+        rows.push_back(all[hi]);
+        c.has_velocity = 1u;
+        c.n_velocity_rows = static_cast<uint32_t>(rows.size());
+        for (size_t k = 0; k < rows.size(); ++k) {
+            c.velocity_rows[k].t_us = to_us(rows[k].t_s);
+            for (size_t i = 0; i < 3; ++i) c.velocity_rows[k].v_km_s[i] = rows[k].v_km_s[i];
+        }
+    } else if (sj.observer_velocity_km_s) {
+        c.has_velocity = 1u;
+        for (size_t i = 0; i < 3; ++i) c.observer_velocity_km_s[i] = (*sj.observer_velocity_km_s)[i];
+    }
+    if (sj.site) {
+        if (!sj.utc_t0)
+            throw starcal_io::BadInput(ds.dir + "/sensor.json", 0, 0, "site requires utc_t0");
+        c.has_site = 1u;
+        c.site.lat_rad = sj.site->lat_deg * kDeg;
+        c.site.lon_rad = sj.site->lon_deg * kDeg;
+        c.site.height_m = sj.site->height_m;
+        c.site.pressure_hpa = sj.site->pressure_hpa;
+        c.site.temperature_c = sj.site->temperature_c;
+        c.site.dut1_s = 0.0;  // sensor.json has no UT1 - UTC
+        try {
+            c.jd_utc_t0 = starcal_catgen::utc_iso8601_to_jd(*sj.utc_t0);
+        } catch (const std::invalid_argument &e) {
+            throw starcal_io::BadInput(ds.dir + "/sensor.json", 0, 0, e.what());
+        }
+        starcal_apparent_t a;
+        if (starcal_sensor_apparent(&c, 0, &a) != STARCAL_OK)
+            throw starcal_io::BadInput(ds.dir + "/sensor.json", 0, 0,
+                                       "site or utc_t0 outside the refraction model's range");
+    }
+}
+
 Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t &cam,
             const double q_sg[4], const starcal_catalog_t &cat, const Sky &sky)
 {
@@ -312,8 +373,14 @@ Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t
     }
     cfg.window.row_time_s = sj.row_time_s;
     cfg.window.height_px = static_cast<uint32_t>(sj.height);
-    cfg.has_velocity = sky.aberrate ? 1u : 0u;
-    for (int i = 0; i < 3; ++i) cfg.observer_velocity_km_s[i] = sky.v_km_s[i];
+    cfg.has_velocity = sky.app.has_velocity;
+    std::memcpy(cfg.observer_velocity_km_s, sky.app.observer_velocity_km_s,
+                sizeof cfg.observer_velocity_km_s);
+    cfg.n_velocity_rows = sky.app.n_velocity_rows;
+    std::memcpy(cfg.velocity_rows, sky.app.velocity_rows, sizeof cfg.velocity_rows);
+    cfg.has_site = sky.app.has_site;
+    cfg.site = sky.app.site;
+    cfg.jd_utc_t0 = sky.app.jd_utc_t0;
     starcal_status_t st = starcal_sensor_init(s.get(), &cfg, &cat);
     if (st != STARCAL_OK)
         throw std::runtime_error(std::string("sensor init: ") + starcal_status_str(st));
@@ -427,6 +494,7 @@ Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t
     for (uint32_t k = 0; k < nf; ++k) {
         starcal_window_frame_t f;
         if (starcal_window_frame(w, k, &f) != STARCAL_OK) continue;
+        run.frames[k].t_us = f.t_us;
         for (uint32_t i = 0; i < f.n_obs; ++i) {
             starcal_obs_t o;
             if (starcal_window_obs(w, f.first_obs + i, &o) == STARCAL_OK) run.frames[k].obs.push_back(o);
@@ -686,7 +754,7 @@ int run(const std::vector<std::string> &argv)
     }
     std::vector<uint8_t> blob;
     starcal_catalog_t cat{};
-    Sky sky{&cat, false, {0, 0, 0}};
+    Sky sky{&cat, {}};
     if (a.method != "lab") {
         blob = starcal_catgen::read_file(cat_path);
         const starcal_status_t st = starcal_catalog_init(&cat, blob.data(), blob.size());
@@ -694,9 +762,11 @@ int run(const std::vector<std::string> &argv)
             std::fprintf(stderr, "starcal calibrate: %s: %s\n", cat_path.c_str(), starcal_status_str(st));
             return starcal_cli::kExitBadInput;
         }
-        if (ds.sensor.observer_velocity_km_s) {
-            sky.aberrate = true;
-            for (int i = 0; i < 3; ++i) sky.v_km_s[i] = (*ds.sensor.observer_velocity_km_s)[static_cast<size_t>(i)];
+        try {
+            apparent_config(ds, sky.app);
+        } catch (const starcal_io::BadInput &e) {
+            std::fprintf(stderr, "starcal calibrate: %s\n", e.what());
+            return starcal_cli::kExitBadInput;
         }
     }
 

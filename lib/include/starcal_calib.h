@@ -159,8 +159,12 @@ typedef struct starcal_calib_frame {
 /** One star image (12 bytes): the shared starcal_obs_t, read in place from the window. */
 typedef starcal_obs_t starcal_calib_obs_t;
 
-/** Star direction callback: write u_I (ICRS unit vector) of catalogue index `star`. */
-typedef starcal_status_t (*starcal_calib_star_fn)(void *user, uint16_t star, double u_i[3]);
+/** Star direction callback: write u_I (ICRS unit vector, apparent: the direction the
+ * sensor observes) of catalogue index `star` as seen in frame `frame` (index into
+ * starcal_calib_data_t::frames), so that time-dependent corrections (aberration with a
+ * varying velocity, refraction) can use the frame's time. */
+typedef starcal_status_t (*starcal_calib_star_fn)(void *user, uint16_t star, uint32_t frame,
+                                                  double u_i[3]);
 
 /** Input views; all arrays are read in place and must stay valid until the solve ends. */
 typedef struct starcal_calib_data {

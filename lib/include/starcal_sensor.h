@@ -73,6 +73,23 @@ extern "C" {
 #error "STARCAL_SENSOR_MAX_PENDING must be in 1..16"
 #endif
 
+/** Rows of the observer-velocity table in the configuration (1..1024; 32 bytes each,
+ * held twice: in the caller's configuration and in the context). 256 rows cover a
+ * 500 s window at 2 s spacing: linear interpolation of a low-orbit velocity (0.0086 km/s²)
+ * over 2 s is off by < 5 m/s, < 0.004" of aberration. */
+#ifndef STARCAL_SENSOR_MAX_VELOCITY_ROWS
+#define STARCAL_SENSOR_MAX_VELOCITY_ROWS 256
+#endif
+#if STARCAL_SENSOR_MAX_VELOCITY_ROWS < 1 || STARCAL_SENSOR_MAX_VELOCITY_ROWS > 1024
+#error "STARCAL_SENSOR_MAX_VELOCITY_ROWS must be in 1..1024"
+#endif
+
+/** One row of the observer-velocity table (CONVENTIONS §5 velocity.csv). */
+typedef struct starcal_sensor_velocity_row {
+    int64_t t_us;        /**< time on the frames' clock [us], strictly increasing */
+    double v_km_s[3];    /**< ICRS observer velocity [km/s], |v_i| <= 1000 */
+} starcal_sensor_velocity_row_t;
+
 /** Configuration of a sensor head; starcal_sensor_config_default() fills it. */
 typedef struct starcal_sensor_config {
     starcal_calib_model_t factory;  /**< factory camera and mounting q_SG (installed first) */
@@ -85,8 +102,22 @@ typedef struct starcal_sensor_config {
     /** 1σ per axis of the installed mounting's error for tracking gates [rad], [0, 0.5];
      * default 3° (sensor.json's mounting can be degrees off: that is why we calibrate). */
     double mounting_sigma_rad;
+    /* Apparent star directions for the solver (CONVENTIONS §5), evaluated at each
+     * frame's mid-exposure time: aberration first, then refraction
+     * (starcal_catalog_apparent). Identification uses catalogue directions (its gates
+     * are wider than these corrections). */
     uint8_t has_velocity;           /**< 1: correct star directions for aberration */
-    double observer_velocity_km_s[3]; /**< ICRS observer velocity [km/s] when has_velocity */
+    double observer_velocity_km_s[3]; /**< ICRS observer velocity [km/s] when has_velocity
+                                           and n_velocity_rows == 0 */
+    /** Rows of velocity_rows in use (0..STARCAL_SENSOR_MAX_VELOCITY_ROWS); with
+     * has_velocity and n > 0 they override observer_velocity_km_s: the velocity is
+     * interpolated linearly in time, held at the first/last row outside them. */
+    uint32_t n_velocity_rows;
+    starcal_sensor_velocity_row_t velocity_rows[STARCAL_SENSOR_MAX_VELOCITY_ROWS];
+    uint8_t has_site;               /**< 1: ground data: refraction at each frame's time */
+    starcal_site_t site;            /**< observing site when has_site (ranges: starcal_site_t) */
+    double jd_utc_t0;               /**< Julian date (UTC) of frame time 0 when has_site,
+                                         2400000.5..2500000 */
 } starcal_sensor_config_t;
 
 /** Outcome of one fed frame. */
@@ -153,12 +184,15 @@ typedef struct starcal_sensor {
     uint32_t window_segment;     /* gyro segment of the window's frames */
     int32_t window_has_segment;
     starcal_sensor_summary_t sum;
+    /* apparent-direction corrections of the solver's last frame (cache) */
+    uint32_t app_frame;          /* calib frame index of app, or UINT32_MAX */
+    starcal_apparent_t app;
 } starcal_sensor_t;
 
 /**
  * @brief Defaults for a sensor head: gyro rate input with the default integrator,
  * 500 s window, identification tolerances of starcal_identify_config_default for the
- * camera, default centroiding, mounting σ 3°, no aberration.
+ * camera, default centroiding, mounting σ 3°, no aberration, no refraction.
  * @param cfg output, non-NULL. @param camera factory camera, non-NULL (validated at
  * init). @param q_sg factory mounting q_SG, non-NULL.
  * @return STARCAL_OK, STARCAL_ERR_NULL.
@@ -166,6 +200,21 @@ typedef struct starcal_sensor {
 STARCAL_WUR starcal_status_t starcal_sensor_config_default(starcal_sensor_config_t *cfg,
                                                           const starcal_camera_t *camera,
                                                           const double q_sg[4]);
+
+/**
+ * @brief The apparent-direction corrections the solver applies to the star directions
+ * of a frame at time @p t_us (CONVENTIONS §5): aberration with the constant velocity or
+ * the velocity table interpolated at t_us (when has_velocity), refraction towards the
+ * site's zenith at UTC jd_utc_t0 + t_us (when has_site); apply them with
+ * starcal_catalog_apparent. For host tools that must see the directions the solver saw.
+ * @param cfg configuration (as validated by starcal_sensor_init), non-NULL.
+ * @param t_us frame time on the frames' clock [us].
+ * @param out corrections, non-NULL (flags 0 when neither is configured).
+ * @return STARCAL_OK; STARCAL_ERR_NULL; the statuses of starcal_catalog_zenith
+ *   (STARCAL_ERR_RANGE, STARCAL_ERR_NONFINITE) for a site or time out of range.
+ */
+STARCAL_WUR starcal_status_t starcal_sensor_apparent(const starcal_sensor_config_t *cfg,
+                                                    int64_t t_us, starcal_apparent_t *out);
 
 /**
  * @brief Validate the configuration once and initialise every stage; the factory model

@@ -107,8 +107,10 @@ static void m23_mul33(const double a[2][3], const double b[3][3], double out[2][
     }
 }
 
-static starcal_status_t star_dir(const starcal_calib_t *c, uint16_t star, double u[3])
+static starcal_status_t star_dir(const starcal_calib_t *c, const starcal_calib_obs_t *o,
+                                 double u[3])
 {
+    const uint16_t star = o->star;
     if (c->data.u_i != NULL) {
         if (star >= c->data.n_stars) {
             return STARCAL_ERR_RANGE;
@@ -118,7 +120,7 @@ static starcal_status_t star_dir(const starcal_calib_t *c, uint16_t star, double
         u[2] = c->data.u_i[star][2];
         return STARCAL_OK;
     }
-    return c->data.star_fn(c->data.star_user, star, u);
+    return c->data.star_fn(c->data.star_user, star, o->frame, u);
 }
 
 // Horn (1987): unit quaternion q with b ≈ R(q) r maximising sum w bᵀ R r: eigenvector
@@ -204,7 +206,7 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             }
             const starcal_calib_obs_t *o = &c->data.obs[i];
             double u[3];
-            if (star_dir(c, o->star, u) != STARCAL_OK) {
+            if (star_dir(c, o, u) != STARCAL_OK) {
                 continue;
             }
             double s[3];
@@ -374,7 +376,7 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
     const uint32_t k = o->frame;
     const uint32_t seg = c->data.frames[k].segment;
     double u[3];
-    const starcal_status_t st = star_dir(c, o->star, u);
+    const starcal_status_t st = star_dir(c, o, u);
     if (st != STARCAL_OK) {
         return st;
     }
@@ -578,7 +580,7 @@ static starcal_status_t ba_obs(const starcal_calib_t *c, const prep_t *p, uint32
 {
     const starcal_calib_obs_t *o = &c->data.obs[i];
     double u[3];
-    const starcal_status_t st = star_dir(c, o->star, u);
+    const starcal_status_t st = star_dir(c, o, u);
     if (st != STARCAL_OK) {
         return st;
     }
@@ -731,7 +733,7 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
     double dummy[3][7];
     for (uint32_t a = 0; a < n; ++a) {
         const starcal_calib_obs_t *o = &c->data.obs[idx[a]];
-        const starcal_status_t st = star_dir(c, o->star, vdir[a]);
+        const starcal_status_t st = star_dir(c, o, vdir[a]);
         if (st != STARCAL_OK) {
             return st;
         }
@@ -1285,7 +1287,7 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
         double r[3];
         if (starcal_camera_unproject(&c->init_model.camera, (double)o->u_px, (double)o->v_px,
                                      b) != STARCAL_OK ||
-            star_dir(c, o->star, r) != STARCAL_OK) {
+            star_dir(c, o, r) != STARCAL_OK) {
             continue;
         }
         for (int a = 0; a < 3; ++a) {
@@ -1312,7 +1314,7 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
                 const starcal_calib_obs_t *o = &c->data.obs[i];
                 double u[3];
                 double e = 1e300;
-                if (star_dir(c, o->star, u) == STARCAL_OK) {
+                if (star_dir(c, o, u) == STARCAL_OK) {
                     double s[3];
                     double uv[2];
                     starcal_m3_mulv(CM3(r3), u, s);

@@ -42,15 +42,117 @@ starcal_status_t starcal_sensor_config_default(starcal_sensor_config_t *cfg,
     return st;
 }
 
-// Star directions for the solver: catalogue unit vector, aberrated when configured.
-static starcal_status_t sensor_star_fn(void *user, uint16_t star, double u_i[3])
+// Observer velocity at t_us: the constant one, or the table interpolated linearly (held
+// at its ends), CONVENTIONS §5 velocity.csv.
+static void sensor_velocity_at(const starcal_sensor_config_t *cfg, int64_t t_us, double v[3])
 {
-    const starcal_sensor_t *s = (const starcal_sensor_t *)user;
-    starcal_status_t st = starcal_catalog_unit(s->cat, star, u_i);
-    if (st == STARCAL_OK && s->cfg.has_velocity) {
-        st = starcal_catalog_aberrate(u_i, s->cfg.observer_velocity_km_s, u_i);
+    const uint32_t n = cfg->n_velocity_rows;
+    if (n == 0u) {
+        memcpy(v, cfg->observer_velocity_km_s, sizeof(double) * 3u);
+        return;
     }
-    return st;
+    const starcal_sensor_velocity_row_t *r = cfg->velocity_rows;
+    if (t_us <= r[0].t_us) {
+        memcpy(v, r[0].v_km_s, sizeof(double) * 3u);
+        return;
+    }
+    for (uint32_t i = 1u; i < n; ++i) {
+        if (t_us <= r[i].t_us) {
+            const double w = (double)(t_us - r[i - 1u].t_us) / (double)(r[i].t_us - r[i - 1u].t_us);
+            for (int a = 0; a < 3; ++a) {
+                v[a] = r[i - 1u].v_km_s[a] + w * (r[i].v_km_s[a] - r[i - 1u].v_km_s[a]);
+            }
+            return;
+        }
+    }
+    memcpy(v, r[n - 1u].v_km_s, sizeof(double) * 3u);
+}
+
+starcal_status_t starcal_sensor_apparent(const starcal_sensor_config_t *cfg, int64_t t_us,
+                                         starcal_apparent_t *a)
+{
+    if (cfg == NULL || a == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    memset(a, 0, sizeof *a);
+    if (cfg->has_velocity) {
+        a->flags |= STARCAL_APPARENT_ABERRATION;
+        sensor_velocity_at(cfg, t_us, a->v_obs_km_s);
+    }
+    if (cfg->has_site) {
+        a->flags |= STARCAL_APPARENT_REFRACTION;
+        a->site = cfg->site;
+        const double jd = cfg->jd_utc_t0 + (double)t_us / 86400e6;
+        return starcal_catalog_zenith(&cfg->site, jd, a->zenith_i);
+    }
+    return STARCAL_OK;
+}
+
+// Star directions for the solver: the catalogue unit vector made apparent (aberration,
+// refraction) at the mid-exposure time of calib frame `frame`; the corrections of the
+// last frame asked for are cached (the solver walks the star images frame by frame).
+static starcal_status_t sensor_star_fn(void *user, uint16_t star, uint32_t frame, double u_i[3])
+{
+    starcal_sensor_t *s = (starcal_sensor_t *)user;
+    starcal_status_t st = starcal_catalog_unit(s->cat, star, u_i);
+    if (st != STARCAL_OK || (!s->cfg.has_velocity && !s->cfg.has_site)) {
+        return st;
+    }
+    if (frame >= STARCAL_MAX_CALIB_FRAMES) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (frame != s->app_frame) {
+        s->app_frame = UINT32_MAX;
+        st = starcal_sensor_apparent(&s->cfg, s->calib_frames[frame].t_us, &s->app);
+        if (st != STARCAL_OK) {
+            return st;
+        }
+        s->app_frame = frame;
+    }
+    return starcal_catalog_apparent(&s->app, u_i, u_i);
+}
+
+// The apparent-direction part of the configuration (checked once at init).
+static int sensor_apparent_config_ok(const starcal_sensor_config_t *cfg)
+{
+    if (cfg->has_velocity > 1u || cfg->has_site > 1u ||
+        cfg->n_velocity_rows > STARCAL_SENSOR_MAX_VELOCITY_ROWS) {
+        return 0;
+    }
+    if (cfg->has_velocity) {
+        for (int i = 0; i < 3; ++i) {
+            if (!isfinite(cfg->observer_velocity_km_s[i]) ||
+                fabs(cfg->observer_velocity_km_s[i]) > 1000.0) {
+                return 0;
+            }
+        }
+        for (uint32_t k = 0; k < cfg->n_velocity_rows; ++k) {
+            const starcal_sensor_velocity_row_t *r = &cfg->velocity_rows[k];
+            if (k > 0u && !(r->t_us > cfg->velocity_rows[k - 1u].t_us)) {
+                return 0;
+            }
+            for (int i = 0; i < 3; ++i) {
+                if (!isfinite(r->v_km_s[i]) || fabs(r->v_km_s[i]) > 1000.0) {
+                    return 0;
+                }
+            }
+        }
+    }
+    if (cfg->has_site) {
+        // The site's ranges are those of starcal_catalog_zenith / _refract: probe both at
+        // t = 0 with a star at the zenith.
+        starcal_apparent_t a;
+        if (!(cfg->jd_utc_t0 >= 2400000.5 && cfg->jd_utc_t0 <= 2500000.0) ||
+            starcal_sensor_apparent(cfg, 0, &a) != STARCAL_OK) {
+            return 0;
+        }
+        double u[3];
+        memcpy(u, a.zenith_i, sizeof u);
+        if (starcal_catalog_apparent(&a, u, u) != STARCAL_OK) {
+            return 0;
+        }
+    }
+    return 1;
 }
 
 // (Re)initialise identification with the installed camera; on failure the old context
@@ -71,19 +173,12 @@ starcal_status_t starcal_sensor_init(starcal_sensor_t *s, const starcal_sensor_c
     }
     s->magic = 0u;
     if (!(cfg->mounting_sigma_rad >= 0.0 && cfg->mounting_sigma_rad <= 0.5) ||
-        cfg->has_gyro > 1u || cfg->has_velocity > 1u) {
+        cfg->has_gyro > 1u || !sensor_apparent_config_ok(cfg)) {
         return STARCAL_ERR_CONFIG;
-    }
-    if (cfg->has_velocity) {
-        for (int i = 0; i < 3; ++i) {
-            if (!isfinite(cfg->observer_velocity_km_s[i]) ||
-                fabs(cfg->observer_velocity_km_s[i]) > 1000.0) {
-                return STARCAL_ERR_CONFIG;
-            }
-        }
     }
     s->cfg = *cfg;
     s->cat = cat;
+    s->app_frame = UINT32_MAX;
     starcal_status_t st = starcal_identify_sky_from_catalog(&s->sky, cat);
     if (st == STARCAL_OK) {
         st = starcal_calib_init(&s->calib, &cfg->factory);
@@ -402,6 +497,7 @@ starcal_status_t starcal_sensor_start(starcal_sensor_t *s, const starcal_calib_c
 // Window → solver input, and start the solver.
 static starcal_status_t sensor_begin_solve(starcal_sensor_t *s)
 {
+    s->app_frame = UINT32_MAX; // calib_frames are rewritten below
     sensor_flush_pending(s, 1);
     if (starcal_window_close_reason(&s->win) == STARCAL_WINDOW_OPEN) {
         const starcal_status_t cst = starcal_window_close(&s->win, STARCAL_WINDOW_CLOSED_CALLER);

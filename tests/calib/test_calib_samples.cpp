@@ -112,7 +112,7 @@ int main()
     d.n_frames = (uint32_t)frames.size();
     d.obs = obs.data();
     d.n_obs = (uint32_t)obs.size();
-    d.star_fn = [](void *user, uint16_t star, double u[3]) -> starcal_status_t {
+    d.star_fn = [](void *user, uint16_t star, uint32_t, double u[3]) -> starcal_status_t {
         return starcal_catalog_unit(static_cast<const starcal_catalog_t *>(user), star, u);
     };
     d.star_user = &g_cat;
