@@ -3,6 +3,7 @@
 // starcal_identify.h for the outline and docs/identify.md for the reasoning.
 #include "starcal_identify.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -578,15 +579,31 @@ static double match_rms_px(const starcal_identify_t *ctx)
 // residual against the prediction covariance J H^-1 J^T + sigma^2 E with the chi-square
 // gate gate_sigma^2. Returns the field index of the worst failing match, or n_field if
 // all pass; *ok = 0 if a fit failed.
-static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
+// With width_bound, while the matches hold fewer residual components than twice the
+// fit's parameters (n < NPAR), *wide is the match whose prediction is widest if that is
+// wider than the ambiguity radius (largest eigenvalue of C above (ambiguity_factor
+// gate_tight)^2), else n_field: the others cannot say where its star is (the distortion
+// terms held only by their priors), so a false spot anywhere in the wider gate would pass.
+// Lost in space applies it; tracking does not: its hypothesis is the predicted attitude,
+// and there the shed stars would be corner stars that the calibration needs most
+// (paper_sample: 10 of 5672 true spots), at the wrong-pair risk of docs/identify.md.
+static uint32_t count_matches(const starcal_identify_t *ctx);
+
+static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wide, int *ok)
 {
     const starcal_camera_t cam0 = ctx->fit_cam;
     double q0[4];
     memcpy(q0, ctx->fit_q_si, sizeof q0);
     const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
     const double gate2 = ctx->cfg.gate_sigma * ctx->cfg.gate_sigma;
+    const double amb_px = ctx->cfg.ambiguity_factor * ctx->gate_tight_px;
+    const double lam_max = (width_bound && count_matches(ctx) < (uint32_t)NPAR)
+                               ? amb_px * amb_px
+                               : DBL_MAX;
     uint32_t worst = ctx->n_field;
     double worst_m2 = gate2;
+    double wide_lam = lam_max;
+    *wide = ctx->n_field;
     *ok = 1;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         if (ctx->field[k].spot == NONE16) {
@@ -631,6 +648,14 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int *ok)
         if (m2 > worst_m2) {
             worst_m2 = m2;
             worst = k;
+        }
+        // Largest eigenvalue of the symmetric 2x2 C: tr/2 + sqrt((tr/2)^2 - det).
+        const double ht = 0.5 * (c[0][0] + c[1][1]);
+        const double disc = ht * ht - det;
+        const double lam = ht + sqrt(disc > 0.0 ? disc : 0.0);
+        if (lam > wide_lam) {
+            wide_lam = lam;
+            *wide = k;
         }
     }
     ctx->fit_cam = cam0;
@@ -776,12 +801,13 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
 }
 
 // Verification of a hypothesis attitude (step 3 of the outline). The local model starts
-// at (q_si, nominal camera). gate0/grow/cu/cv/amb0 describe the first, loose matching.
+// at (q_si, nominal camera). gate0/grow/cu/cv/amb0 describe the first, loose matching;
+// width_bound: apply the few-star width bound of loo_worst.
 // Returns 1 if accepted (field[].spot hold the verified matches), else 0; *st carries a
 // catalogue error.
 static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_rad,
                   double gate0, double grow, double cu, double cv, double amb0,
-                  starcal_status_t *st)
+                  int width_bound, starcal_status_t *st)
 {
     *st = load_field(ctx, q_si, extra_rad);
     if (*st != STARCAL_OK || ctx->n_field < 3) {
@@ -841,21 +867,32 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
         return 0;
     }
-    // Every match on its own: leave-one-out prediction inside the chi-square gate.
-    for (int round = 0; round <= VERIFY_MAX_ROUNDS; ++round) {
+    // Every match on its own: leave-one-out prediction inside the chi-square gate. Once
+    // all pass, a few-star candidate also sheds its least constrained match (the width
+    // bound) while the others still suffice: a match only the priors place is not needed
+    // to accept the frame, and it is where a false spot absorbed by the distortion terms
+    // would sit. A match the acceptance needs is kept (the frame is not lost for it).
+    // Bounded: at most VERIFY_MAX_ROUNDS chi-square removals, and width removals only
+    // while fewer than NPAR matches remain, each one fewer.
+    uint32_t rounds = 0;
+    for (int it = 0; it <= VERIFY_MAX_ROUNDS + NPAR; ++it) {
         int ok = 0;
-        const uint32_t worst = loo_worst(ctx, &ok);
+        uint32_t wide = ctx->n_field;
+        uint32_t drop = loo_worst(ctx, width_bound, &wide, &ok);
         if (!ok) {
             return 0;
         }
-        if (worst == ctx->n_field) {
-            return enough(ctx, count_matches(ctx));
-        }
-        if (round == VERIFY_MAX_ROUNDS) {
+        if (drop == ctx->n_field) {
+            const uint32_t n_m = count_matches(ctx);
+            if (wide == ctx->n_field || n_m == 0u || !enough(ctx, n_m - 1u)) {
+                return enough(ctx, n_m);
+            }
+            drop = wide;
+        } else if (rounds++ == VERIFY_MAX_ROUNDS) {
             return 0; // still failing matches: reject the candidate rather than guess
         }
-        ctx->spot_match[ctx->field[worst].spot] = NONE16;
-        ctx->field[worst].spot = NONE16;
+        ctx->spot_match[ctx->field[drop].spot] = NONE16;
+        ctx->field[drop].spot = NONE16;
         if (!enough(ctx, count_matches(ctx)) || !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
             return 0;
         }
@@ -1238,7 +1275,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
                                 (2.0 * ctx->cfg.distortion_tol_px +
                                  3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
                                     (l_px > 1.0 ? l_px : 1.0);
-            if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, &st)) {
+            if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, &st)) {
                 if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
                     return STARCAL_OK;
                 }
@@ -1325,7 +1362,7 @@ starcal_status_t starcal_identify_track(starcal_identify_t *ctx, const starcal_s
                                                         ? ctx->cfg.camera.width_px
                                                         : ctx->cfg.camera.height_px);
     if (ctx->n_work >= 3 && gate <= cap) {
-        if (verify(ctx, q, clampd(3.0 * sig_pred_rad, 0.0, 0.2), gate, 0.0, 0.0, 0.0, 1.0,
+        if (verify(ctx, q, clampd(3.0 * sig_pred_rad, 0.0, 0.2), gate, 0.0, 0.0, 0.0, 1.0, 0,
                    &st)) {
             if (finish(ctx, STARCAL_IDENTIFY_MODE_TRACKING, res)) {
                 return STARCAL_OK;

@@ -36,12 +36,11 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
     --scenario ${_id_hard})
   set_tests_properties(test_identify_hard PROPERTIES LABELS "host;identify" TIMEOUT 300)
   # hard10k frame 4071 (seed 2): 7 true stars and 5 false spots, once solved with a false
-  # spot near the corner absorbed by the distortion terms of the local fit.
+  # spot near the corner absorbed by the distortion terms of the local fit (fixed by the
+  # few-star width bound of lost in space, docs/identify.md). One frame: under a second.
   add_test(NAME test_identify_regress_f4071 COMMAND test_identify_e2e regress f4071
     ${CMAKE_CURRENT_LIST_DIR}/data/hard10k_f4071)
-  # Labelled long with hard10k: both fail until the few-star defect is fixed (the bound
-  # tried on branch idfix fixed this frame but lost 8 paper_sample frames).
-  set_tests_properties(test_identify_regress_f4071 PROPERTIES LABELS "host;identify;long"
+  set_tests_properties(test_identify_regress_f4071 PROPERTIES LABELS "host;identify"
     TIMEOUT 60)
   # The issue's 10,000 frames: the lis preset, and the worst disturbances.
   add_test(NAME test_identify_lis10k COMMAND test_identify_e2e sim lis10k 10000 1 0.995
