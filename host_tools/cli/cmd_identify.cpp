@@ -3,8 +3,9 @@
 // With a gyro stream the first frame is solved lost-in-space and every later frame is
 // tracked from the last solved attitude propagated by the gyro through the sensor.json
 // mounting (C_{S_k I} = C_SG dC_G(j->k) C_SG^T C_{S_j I}, CONVENTIONS §2); without one,
-// every frame is solved lost-in-space on its own. The hip column of centroids.csv and
-// truth.json are never read.
+// every frame is solved lost-in-space on its own. The gyro is integrated by lib/gyro
+// (starcal_gyro_*, the on-board path; as `starcal propagate`). The hip column of
+// centroids.csv and truth.json are never read.
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -23,6 +24,7 @@
 #include "io/dataset.h"
 #include "io/fs_util.h"
 #include "starcal_catalog.h"
+#include "starcal_gyro.h"
 #include "starcal_identify.h"
 #include "starcal_math.h"
 
@@ -68,56 +70,90 @@ bool parse_double(const std::string &s, double &out)
     return !s.empty() && *end == '\0' && errno == 0 && std::isfinite(out);
 }
 
-// Gyro stream as rates (gyro.csv) or increments (gyro_inc.csv), on the camera clock.
+// Gyro stream as rates (gyro.csv) or increments (gyro_inc.csv), stamps on the gyro clock.
 struct Gyro {
-    std::vector<double> t_s;               // camera time of each sample [s]
+    std::vector<double> t_s;               // gyro-clock stamp of each sample [s]
     std::vector<std::array<double, 3>> v;  // rate [rad/s] or increment [rad]
     bool increments = false;
 };
 
-// Rate at time t in [t_s[i], t_s[i+1]] by linear interpolation of the instantaneous
-// samples.
-std::array<double, 3> rate_at(const Gyro &g, size_t i, double t)
+// Gyro attitude of a frame: q_{G(t) G_ref} of the lib/gyro segment that covers the frame.
+struct FrameGyro {
+    bool valid = false;
+    uint32_t segment = 0;
+    double q_g_gref[4] = {1.0, 0.0, 0.0, 0.0};
+};
+
+constexpr double kMaxGapSamples = 5.0;  // a segment breaks after 5 sample intervals
+
+int64_t to_us(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e6)); }
+
+// Feeds the stream to lib/gyro and reads q_{G(t_k) G_ref} at every frame time once it is
+// final (the loop of `starcal propagate`). A frame outside every segment stays invalid;
+// frames are read in time order (ties by file order).
+std::vector<FrameGyro> frame_gyro(const Gyro &g, const std::vector<starcal_io::Frame> &frames,
+                                  const starcal_gyro_config_t &cfg, std::string &err)
 {
-    const double a = (t - g.t_s[i]) / (g.t_s[i + 1] - g.t_s[i]);
-    std::array<double, 3> w{};
-    for (int k = 0; k < 3; ++k) w[k] = g.v[i][k] + a * (g.v[i + 1][k] - g.v[i][k]);
-    return w;
+    std::vector<FrameGyro> out(frames.size());
+    static starcal_gyro_t gyro;  // 8 KiB: keep it off the stack
+    if (starcal_gyro_init(&gyro, &cfg) != STARCAL_OK) {
+        err = "gyro configuration rejected (time_offset_s, rate_hz)";
+        return out;
+    }
+    std::vector<size_t> order(frames.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return frames[a].t_s < frames[b].t_s; });
+    size_t next = 0;
+    auto query_until = [&](int64_t t_limit_us) {
+        int64_t t_first = 0;
+        if (starcal_gyro_span(&gyro, &t_first, nullptr, nullptr) != STARCAL_OK) return;
+        while (next < order.size() && to_us(frames[order[next]].t_s) <= t_limit_us) {
+            const starcal_io::Frame &fr = frames[order[next]];
+            const int64_t t_us = to_us(fr.t_s);
+            const double rest_s = fr.t_s - static_cast<double>(t_us) * 1e-6;
+            FrameGyro &fg = out[order[next]];
+            if (t_us >= t_first &&
+                starcal_gyro_attitude_at(&gyro, t_us, rest_s, fg.q_g_gref, nullptr) ==
+                    STARCAL_OK) {
+                fg.valid = true;
+                fg.segment = starcal_gyro_segment(&gyro);
+            }
+            ++next;
+        }
+    };
+    for (size_t i = 0; i < g.t_s.size() && next < order.size(); ++i) {
+        const double v[3] = {g.v[i][0], g.v[i][1], g.v[i][2]};
+        starcal_status_t st = starcal_gyro_add(&gyro, to_us(g.t_s[i]), v);
+        if (st != STARCAL_OK) {
+            // A refusal that ends the segment: read the frames it still covers, then start
+            // the next segment with this sample (a gap sample is re-submitted).
+            int64_t t_last = 0;
+            if (starcal_gyro_span(&gyro, nullptr, nullptr, &t_last) == STARCAL_OK) {
+                query_until(t_last);
+            }
+            if (st == STARCAL_ERR_GYRO_GAP) st = starcal_gyro_add(&gyro, to_us(g.t_s[i]), v);
+            if (st != STARCAL_OK) continue;
+        }
+        int64_t t_final = 0;
+        if (starcal_gyro_span(&gyro, nullptr, &t_final, nullptr) == STARCAL_OK) {
+            query_until(t_final);
+        }
+    }
+    int64_t t_last = 0;
+    if (starcal_gyro_span(&gyro, nullptr, nullptr, &t_last) == STARCAL_OK) query_until(t_last);
+    return out;
 }
 
-// q_{G(t1) G(t0)}: the gyro frame's rotation from t0 to t1. dC_GI/dt = -[w x] C_GI, so a
-// step of rotation vector th (= integral of w) gives C_{G(t+h) G(t)} = exp(-[th x]).
-// Rates: trapezoid on each piece between sample knots (second order). Increments: each
-// increment i covers (t_s[i-1], t_s[i]]; the part inside [t0, t1] is taken in proportion.
-// Returns false if [t0, t1] is not covered by the stream.
-bool gyro_delta(const Gyro &g, double t0, double t1, double q_out[4])
+// q_{G(t_k) G(t_j)} = q_{G_k G_ref} (x) q_{G_j G_ref}*: false unless both frames are in the
+// same segment.
+bool gyro_delta(const FrameGyro &j, const FrameGyro &k, double q_out[4])
 {
     starcal_q_identity(q_out);
-    const size_t n = g.t_s.size();
-    if (n < 2 || t0 < g.t_s.front() || t1 > g.t_s.back() || t1 < t0) return false;
-    // Segment [t_s[i], t_s[i+1]] containing t0.
-    size_t i = static_cast<size_t>(
-        std::upper_bound(g.t_s.begin(), g.t_s.end(), t0) - g.t_s.begin());
-    i = (i == 0) ? 0 : i - 1;
-    if (i + 1 >= n) i = n - 2;
-    for (; i + 1 < n && g.t_s[i] < t1; ++i) {
-        const double a = std::max(t0, g.t_s[i]);
-        const double b = std::min(t1, g.t_s[i + 1]);
-        if (b <= a) continue;
-        double th[3];
-        if (!g.increments) {
-            const std::array<double, 3> wa = rate_at(g, i, a);
-            const std::array<double, 3> wb = rate_at(g, i, b);
-            for (int k = 0; k < 3; ++k) th[k] = -0.5 * (wa[k] + wb[k]) * (b - a);
-        } else {
-            const double share = (b - a) / (g.t_s[i + 1] - g.t_s[i]);
-            for (int k = 0; k < 3; ++k) th[k] = -g.v[i + 1][k] * share;
-        }
-        double dq[4], qn[4];
-        starcal_q_exp(th, dq);
-        starcal_q_mul(dq, q_out, qn);
-        for (int k = 0; k < 4; ++k) q_out[k] = qn[k];
-    }
+    if (!j.valid || !k.valid || j.segment != k.segment) return false;
+    double qj_c[4];
+    starcal_q_conj(j.q_g_gref, qj_c);
+    starcal_q_mul(k.q_g_gref, qj_c, q_out);
     return true;
 }
 
@@ -172,16 +208,15 @@ int run(const std::vector<std::string> &args)
     for (auto &c : cents) c.hip.reset();  // truth: identification never looks at it
 
     Gyro gyro;
-    const double t_off = sensor.gyro ? sensor.gyro->time_offset_s : 0.0;
     if (starcal_io::file_exists(join_path(dir, "gyro.csv"))) {
         for (const auto &s : starcal_io::read_gyro_csv(join_path(dir, "gyro.csv"))) {
-            gyro.t_s.push_back(s.t_s + t_off);
+            gyro.t_s.push_back(s.t_s);
             gyro.v.push_back(s.w);
         }
     } else if (starcal_io::file_exists(join_path(dir, "gyro_inc.csv"))) {
         gyro.increments = true;
         for (const auto &s : starcal_io::read_gyro_inc_csv(join_path(dir, "gyro_inc.csv"))) {
-            gyro.t_s.push_back(s.t_s + t_off);
+            gyro.t_s.push_back(s.t_s);
             gyro.v.push_back(s.d);
         }
     }
@@ -192,6 +227,29 @@ int run(const std::vector<std::string> &args)
             return bad(sensor_path + ": a gyro stream needs mounting_q_sg");
         }
         for (int k = 0; k < 4; ++k) q_sg[k] = (*sensor.mounting_q_sg)[k];
+    }
+    std::vector<FrameGyro> fgyro;
+    if (tracking) {
+        starcal_gyro_config_t gcfg;
+        if (starcal_gyro_config_default(&gcfg) != STARCAL_OK) return bad("internal: gyro defaults");
+        gcfg.input = gyro.increments ? STARCAL_GYRO_INCREMENT : STARCAL_GYRO_RATE;
+        gcfg.time_offset_s = sensor.gyro ? sensor.gyro->time_offset_s : 0.0;
+        // Segment break after kMaxGapSamples intervals of the nominal rate (or, without a
+        // gyro block, of the stream's median interval).
+        double h_s = 0.0;
+        if (sensor.gyro && sensor.gyro->rate_hz > 0.0) {
+            h_s = 1.0 / sensor.gyro->rate_hz;
+        } else {
+            std::vector<double> d;
+            for (size_t i = 1; i < gyro.t_s.size(); ++i) d.push_back(gyro.t_s[i] - gyro.t_s[i - 1]);
+            std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2),
+                             d.end());
+            h_s = d[d.size() / 2];
+        }
+        gcfg.max_gap_s = std::min(100.0, kMaxGapSamples * h_s);
+        std::string gerr;
+        fgyro = frame_gyro(gyro, frames, gcfg, gerr);
+        if (!gerr.empty()) return bad(sensor_path + ": " + gerr);
     }
 
     starcal_camera_params_t params{sensor.camera.cx, sensor.camera.cy, sensor.camera.f_mm,
@@ -248,9 +306,11 @@ int run(const std::vector<std::string> &args)
     double q_prev[4] = {1, 0, 0, 0};
     double cov_prev[3][3] = {{0}};
     double t_prev = 0.0;
+    size_t i_prev = 0;
     int n_ok = 0, n_track = 0, n_lis = 0;
     std::vector<double> times_ms;
-    for (const auto &fr : frames) {
+    for (size_t fi = 0; fi < frames.size(); ++fi) {
+        const starcal_io::Frame &fr = frames[fi];
         spots.clear();
         spot_src.clear();
         auto it = by_frame.find(fr.id);
@@ -278,7 +338,7 @@ int run(const std::vector<std::string> &args)
         double cov_pred[3][3];
         if (tracking && have_prev) {
             double dq_g[4];
-            if (gyro_delta(gyro, t_prev, fr.t_s, dq_g)) {
+            if (fr.t_s >= t_prev && gyro_delta(fgyro[i_prev], fgyro[fi], dq_g)) {
                 // q_{S_k S_j} = q_SG dq_G q_SG^-1;  q_{S_k I} = q_{S_k S_j} q_{S_j I}.
                 double q_gs[4], tmp[4], dq_s[4];
                 starcal_q_conj(q_sg, q_gs);
@@ -337,6 +397,7 @@ int run(const std::vector<std::string> &args)
             for (int a = 0; a < 3; ++a)
                 for (int b = 0; b < 3; ++b) cov_prev[a][b] = res->cov_rad2[a][b];
             t_prev = fr.t_s;
+            i_prev = fi;
         } else {
             row.n_matched = 0;
             row.status = "no_solution";
