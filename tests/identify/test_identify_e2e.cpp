@@ -2,7 +2,8 @@
 // only here.
 //   test_identify_e2e samples
 //       the independent simulator's samples: lost-in-space on lis_sample (uncalibrated
-//       optics, 0.3 px, false and missed stars) and gyro tracking on paper_sample;
+//       optics, 0.3 px, false and missed stars) and gyro tracking on paper_sample, also
+//       with a 2 s hole cut into its gyro stream;
 //   test_identify_e2e score DATASET OUT
 //       prints the score of an existing `starcal identify` output (benchmarks);
 //   test_identify_e2e sim NAME FRAMES SEED MIN_RATE (--preset P | --scenario FILE)
@@ -13,6 +14,8 @@
 //       solution.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -25,6 +28,12 @@ namespace {
 constexpr int MIN_TRUE_SPOTS = 6;
 constexpr double MIN_RATE_LIS_SAMPLE = 0.985;  // correct / identifiable frames
 constexpr int MAX_WRONG = 0;                    // wrong solutions allowed: none
+// The gyro hole cut into paper_sample's stream: [GAP_T0_S, GAP_T1_S] has no samples.
+// The frames at 5 Hz inside it, and the first after it, have no gyro attitude related to
+// their last solved frame (lib/gyro ends the segment): they are solved lost in space.
+constexpr double GAP_T0_S = 140.0;
+constexpr double GAP_T1_S = 142.0;
+constexpr int MIN_LIS_FRAMES_GAP = 10;  // 2 s at 5 Hz
 
 int failures = 0;
 
@@ -139,6 +148,48 @@ int run_samples()
         const auto s2 = idscore::score(samples + "/paper_sample", o2, cat, MIN_TRUE_SPOTS);
         print("paper_sample (lost in space)", s2);
         check(s2.wrong == 0, "paper_sample --lis: no wrong solution");
+    }
+    // A hole in the gyro stream: lib/gyro ends the segment, tracking cannot bridge it, the
+    // frames across it are solved lost in space and the rest is tracked again.
+    {
+        namespace fs = std::filesystem;
+        const std::string g = out + "/paper_gyro_gap";
+        fs::create_directories(g);
+        for (const char *f : {"sensor.json", "frames.csv", "centroids.csv"})
+            fs::copy_file(samples + "/paper_sample/" + f, g + "/" + f,
+                          fs::copy_options::overwrite_existing);
+        std::ifstream in(samples + "/paper_sample/gyro.csv");
+        std::ofstream o(g + "/gyro.csv");
+        std::string line;
+        int kept = 0, cut = 0;
+        for (bool head = true; std::getline(in, line); head = false) {
+            const double t = head ? 0.0 : std::stod(line.substr(0, line.find(',')));
+            if (!head && t >= GAP_T0_S && t <= GAP_T1_S) { ++cut; continue; }
+            o << line << "\n";
+            ++kept;
+        }
+        o.close();
+        check(cut > 0 && kept > 2, "paper_sample gyro hole: samples cut from gyro.csv");
+        const std::string og = out + "/paper_gyro_gap_id";
+        check(run_cli(g, og, "") == 0, "paper_sample gyro hole: exits 0");
+        const auto sg = idscore::score(g, og, cat, MIN_TRUE_SPOTS);
+        print("paper_sample (gyro hole)", sg);
+        check(sg.solved == sg.frames && sg.wrong == 0 && sg.matched_true_spots == sg.true_spots,
+              "paper_sample gyro hole: every frame solved, every true spot matched, none wrong");
+        std::ifstream log(og + ".log");
+        int n_track = -1, n_lis = -1;
+        while (std::getline(log, line)) {
+            const size_t p = line.find(" tracking, ");
+            const size_t b = line.rfind('(', p);
+            if (p != std::string::npos && b != std::string::npos) {
+                n_track = std::atoi(line.c_str() + b + 1);
+                n_lis = std::atoi(line.c_str() + p + 11);
+            }
+        }
+        check(n_lis >= MIN_LIS_FRAMES_GAP && n_track + n_lis == sg.frames,
+              "paper_sample gyro hole: the frames across it solved lost in space (" +
+                  std::to_string(n_lis) + "), the others tracked (" + std::to_string(n_track) +
+                  ")");
     }
     // Bad input: a missing dataset is exit 2 with a message, not a crash.
     check(run_cli(out + "/does_not_exist", out + "/none", "") == 2,
