@@ -845,15 +845,20 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
             return 0;
         }
     }
-    // The full local camera, then the tight gate with the ambiguity radius, twice.
-    for (int pass = 0; pass < 2; ++pass) {
+    // The full local camera, then the tight gate with the ambiguity radius, three times.
+    // The first two rounds need only 4 matches (one beyond the triangle): a false spot let
+    // in at the mid gate can pull the first full fit of a few-star field so far that a
+    // true star falls outside the tight gate; the refit from the survivors brings it back
+    // (hard10k: 12 of its 60 unsolved frames). Acceptance still needs enough() at the
+    // last round and everything after it.
+    for (int pass = 0; pass < 3; ++pass) {
         if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : ctx->gate_tight_px,
                        ctx->n_field)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_tight_px);
         n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
-        if (!enough(ctx, n)) {
+        if ((pass < 2) ? (n < 4u) : !enough(ctx, n)) {
             return 0;
         }
     }
