@@ -124,6 +124,56 @@ void starcal_mat_ldlt_solve(size_t n, const double *ld, const double *b, double 
 STARCAL_WUR starcal_status_t starcal_mat_sym_eig(size_t n, double *a, double *evals,
                                                 double *evecs);
 
+/* ---- Elementary functions (lib/src/elem.c) ------------------------------------------- */
+/*
+ * The library's own sin, cos, tan, atan, atan2, asin, acos, hypot, exp, log, log1p, log10
+ * and erf, built from +, -, *, /, sqrt, fabs, floor and comparisons only, so every result
+ * is the same bit pattern on every IEEE-754 binary64 target compiled with
+ * -ffp-contract=off (host glibc, newlib on the M7 and the M4F). lib calls these, never
+ * libm's transcendentals. Measured accuracy (tests/math/test_elem_ulp.cpp, against a long
+ * double reference): every function within 1 ulp on its stated range. Pure, re-entrant,
+ * bounded (no loop depends on the argument beyond a fixed count).
+ * Special values follow C99 Annex F where stated; out-of-domain arguments give a quiet
+ * NaN (never a trap, never an unbounded loop).
+ */
+/** Largest |x| [rad] the trigonometric functions reduce; beyond (and for +-Inf, NaN)
+ * starcal_sin/cos/tan/sincos return NaN. k pi/2 with |k| < 2^20 keeps the Cody-Waite
+ * reduction exact. */
+#define STARCAL_ELEM_TRIG_MAX_RAD 1.0e6
+/** @brief sin x and cos x of x [rad], |x| <= STARCAL_ELEM_TRIG_MAX_RAD (else both NaN);
+ * sin(+-0) = +-0. s and c must be valid pointers (never NULL). */
+void starcal_sincos(double x, double *s, double *c);
+/** @brief sin x, x [rad] (see starcal_sincos). */
+double starcal_sin(double x);
+/** @brief cos x, x [rad] (see starcal_sincos). */
+double starcal_cos(double x);
+/** @brief tan x, x [rad], |x| <= STARCAL_ELEM_TRIG_MAX_RAD (else NaN); tan(+-0) = +-0. */
+double starcal_tan(double x);
+/** @brief atan x in [-pi/2, pi/2] rad; atan(+-Inf) = +-pi/2, atan(+-0) = +-0. */
+double starcal_atan(double x);
+/** @brief Angle of (x, y) in [-pi, pi] rad with the C99 Annex F signed-zero and infinity
+ * cases (atan2(+-0, -0) = +-pi, atan2(+-0, +0) = +-0, atan2(+-Inf, -Inf) = +-3pi/4, ...);
+ * NaN if either is NaN. */
+double starcal_atan2(double y, double x);
+/** @brief asin x in [-pi/2, pi/2] rad for |x| <= 1, else NaN. */
+double starcal_asin(double x);
+/** @brief acos x in [0, pi] rad for |x| <= 1, else NaN. */
+double starcal_acos(double x);
+/** @brief sqrt(a^2 + b^2) without intermediate overflow or underflow; +Inf if either is
+ * infinite (even with a NaN), else NaN if either is NaN. */
+double starcal_hypot(double a, double b);
+/** @brief e^x; +Inf above ln(DBL_MAX), +0 below ln(2^-1075); subnormal results are
+ * rounded twice (still identical on every target). */
+double starcal_exp(double x);
+/** @brief Natural logarithm; -Inf at +-0, NaN below 0, +Inf at +Inf. */
+double starcal_log(double x);
+/** @brief log(1 + x), accurate for small x; -Inf at -1, NaN below -1. */
+double starcal_log1p(double x);
+/** @brief Base-10 logarithm; -Inf at +-0, NaN below 0. */
+double starcal_log10(double x);
+/** @brief Error function, erf(+-Inf) = +-1. */
+double starcal_erf(double x);
+
 #ifdef __cplusplus
 }
 #endif

@@ -276,7 +276,7 @@ static double wahba_loss(const starcal_attitude_obs_t *obs, size_t n, const doub
         // Inputs were validated by build_profile, so these normalisations succeed.
         if (starcal_v3_normalize(obs[k].b_s, b) != STARCAL_OK ||
             starcal_v3_normalize(obs[k].r_i, r) != STARCAL_OK) {
-            return INFINITY;
+            return HUGE_VAL;
         }
         starcal_q_rotate(q, r, cr);
         starcal_v3_sub(b, cr, d);

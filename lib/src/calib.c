@@ -83,8 +83,8 @@ static void so3_jl(const double th[3], double j[3][3])
         c1 = 0.5 - a * a / 24.0;
         c2 = 1.0 / 6.0 - a * a / 120.0;
     } else {
-        c1 = (1.0 - cos(a)) / (a * a);
-        c2 = (a - sin(a)) / (a * a * a);
+        c1 = (1.0 - starcal_cos(a)) / (a * a);
+        c2 = (a - starcal_sin(a)) / (a * a * a);
     }
     double k[3][3];
     double k2[3][3];
@@ -510,9 +510,9 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     const double beta = p->sl[STARCAL_CALIB_SLOT_LAB_BETA];
     const double gam = p->sl[STARCAL_CALIB_SLOT_LAB_GAMMA];
     // Paper eq. 4: u_L(β, γ) = (cos β cos γ, sin β cos γ, sin γ); C_TL = Ry(θ2)ᵀ Rx(θ1)ᵀ.
-    const double ul[3] = {cos(beta) * cos(gam), sin(beta) * cos(gam), sin(gam)};
-    const double dub[3] = {-sin(beta) * cos(gam), cos(beta) * cos(gam), 0.0};
-    const double dug[3] = {-cos(beta) * sin(gam), -sin(beta) * sin(gam), cos(gam)};
+    const double ul[3] = {starcal_cos(beta) * starcal_cos(gam), starcal_sin(beta) * starcal_cos(gam), starcal_sin(gam)};
+    const double dub[3] = {-starcal_sin(beta) * starcal_cos(gam), starcal_cos(beta) * starcal_cos(gam), 0.0};
+    const double dug[3] = {-starcal_cos(beta) * starcal_sin(gam), -starcal_sin(beta) * starcal_sin(gam), starcal_cos(gam)};
     const double ex[3] = {th[0], 0.0, 0.0};
     const double ey[3] = {0.0, th[1], 0.0};
     double rx[3][3];
@@ -1001,9 +1001,9 @@ static void lab_initial_direction(const starcal_calib_t *c, double bg[2])
     double ul[3];
     starcal_m3_tmulv(CM3(cst), s, t);
     starcal_m3_mulv(CM3(rxy), t, ul);
-    bg[0] = atan2(ul[1], ul[0]);
+    bg[0] = starcal_atan2(ul[1], ul[0]);
     const double z = ul[2] > 1.0 ? 1.0 : (ul[2] < -1.0 ? -1.0 : ul[2]);
-    bg[1] = asin(z);
+    bg[1] = starcal_asin(z);
     const double lim = 0.5 * K_PI - 1e-6;
     if (bg[1] > lim) {
         bg[1] = lim;
@@ -1318,7 +1318,7 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
                     starcal_m3_mulv(CM3(r3), u, s);
                     if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
                         STARCAL_OK) {
-                        e = hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
+                        e = starcal_hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
                     }
                 }
                 if (e > worst) {

@@ -1,6 +1,7 @@
 // Onboard star catalogue: validation and in-place reading of the blob described in
 // starcal_catalog_format.h; star lookup, cone search (sky cells), pair search (k-vector).
 #include "starcal_catalog.h"
+#include "starcal_math.h"
 
 #include <math.h>
 #include <string.h>
@@ -450,9 +451,9 @@ starcal_status_t starcal_catalog_cone(const starcal_catalog_t *cat, const double
         return STARCAL_ERR_MATH_DEGENERATE;
     }
     const double d[3] = {u_i[0] / norm, u_i[1] / norm, u_i[2] / norm};
-    const double cos_r = cos(radius_rad);
-    const double dec0 = atan2(d[2], sqrt(d[0] * d[0] + d[1] * d[1]));
-    double ra0 = atan2(d[1], d[0]);
+    const double cos_r = starcal_cos(radius_rad);
+    const double dec0 = starcal_atan2(d[2], sqrt(d[0] * d[0] + d[1] * d[1]));
+    double ra0 = starcal_atan2(d[1], d[0]);
     if (ra0 < 0.0) {
         ra0 += 2.0 * k_pi;
     }
@@ -464,8 +465,8 @@ starcal_status_t starcal_catalog_cone(const starcal_catalog_t *cat, const double
     const int full_ra = dec_hi >= 0.5 * k_pi || dec_lo <= -0.5 * k_pi;
     double half_ra = 0.0;
     if (!full_ra) {
-        const double s = sin(radius_rad) / cos(dec0);
-        half_ra = (s >= 1.0 ? 0.5 * k_pi : asin(s)) + k_cell_margin_rad;
+        const double s = starcal_sin(radius_rad) / starcal_cos(dec0);
+        half_ra = (s >= 1.0 ? 0.5 * k_pi : starcal_asin(s)) + k_cell_margin_rad;
     }
     const int32_t last_band = (int32_t)cat->band_count - 1;
     const int32_t b_lo = floor_to_i32((dec_lo + 0.5 * k_pi) / band_h, 0, last_band);
@@ -538,7 +539,7 @@ static uint32_t kvec_bound(const starcal_catalog_t *cat, double theta, int le)
     const uint32_t hi_bin = b + 2u < cat->kvec_bins ? b + 2u : cat->kvec_bins;
     const uint32_t lo = u32_at(cat, cat->off_kvec, lo_bin);
     const uint32_t hi = u32_at(cat, cat->off_kvec, hi_bin);
-    return first_dot_below(cat, lo, hi, cos(theta), le);
+    return first_dot_below(cat, lo, hi, starcal_cos(theta), le);
 }
 
 starcal_status_t starcal_catalog_pair_range(const starcal_catalog_t *cat, double min_rad,

@@ -2,6 +2,7 @@
 // Earth rotation angle and IAU 2006 precession, Saemundsson refraction. Model and
 // accuracy: docs/catalog.md.
 #include "starcal_catalog.h"
+#include "starcal_math.h"
 
 #include <math.h>
 
@@ -67,8 +68,8 @@ starcal_status_t starcal_catalog_aberrate(const double u_i[3], const double v_ob
 // r_out = R3(a) r (frame rotation about z: x' = c x + s y, y' = -s x + c y).
 static void rot3(double a, double r[3])
 {
-    const double c = cos(a);
-    const double s = sin(a);
+    const double c = starcal_cos(a);
+    const double s = starcal_sin(a);
     const double x = c * r[0] + s * r[1];
     const double y = -s * r[0] + c * r[1];
     r[0] = x;
@@ -78,8 +79,8 @@ static void rot3(double a, double r[3])
 // r_out = R2(a) r (frame rotation about y: x' = c x - s z, z' = s x + c z).
 static void rot2(double a, double r[3])
 {
-    const double c = cos(a);
-    const double s = sin(a);
+    const double c = starcal_cos(a);
+    const double s = starcal_sin(a);
     const double x = c * r[0] - s * r[2];
     const double z = s * r[0] + c * r[2];
     r[0] = x;
@@ -115,8 +116,8 @@ starcal_status_t starcal_catalog_zenith(const starcal_site_t *site, double jd_ut
                   k_arcsec;
     // Zenith in the mean equator and equinox of date.
     const double h = gmst + site->lon_rad;
-    const double cl = cos(site->lat_rad);
-    double r[3] = {cl * cos(h), cl * sin(h), sin(site->lat_rad)};
+    const double cl = starcal_cos(site->lat_rad);
+    double r[3] = {cl * starcal_cos(h), cl * starcal_sin(h), starcal_sin(site->lat_rad)};
     // IAU 2006 precession angles, Capitaine et al. 2003 eq. (40) / IERS 2010 eq. (5.40):
     // r_date = R3(-z_A) R2(theta_A) R3(-zeta_A) r_J2000, hence
     // r_J2000 = R3(zeta_A) R2(-theta_A) R3(z_A) r_date.
@@ -161,7 +162,7 @@ starcal_status_t starcal_catalog_refraction(double elev_true_rad, double pressur
     // Saemundsson 1986 (Meeus eq. 16.4), + 0.0019279' so that R(90 deg) = 0, times Meeus'
     // factor (P / 1010 hPa) (283 K / (273 K + T)).
     const double arg_deg = h_deg + 10.3 / (h_deg + 5.11);
-    const double r_arcmin = 1.02 / tan(arg_deg * k_deg) + 0.0019279;
+    const double r_arcmin = 1.02 / starcal_tan(arg_deg * k_deg) + 0.0019279;
     const double scale = (pressure_hpa / 1010.0) * (283.0 / (273.0 + temperature_c));
     double r = r_arcmin * scale * (k_arcsec * 60.0);
     if (r < 0.0) {
@@ -194,7 +195,7 @@ starcal_status_t starcal_catalog_refract(const starcal_site_t *site, const doubl
         }
         // Isothermal barometric estimate, scale height 8434 m (U.S. Standard Atmosphere
         // at 15 deg C, R T / (M g)).
-        p_hpa = 1013.25 * exp(-site->height_m / 8434.0);
+        p_hpa = 1013.25 * starcal_exp(-site->height_m / 8434.0);
     }
     const double zen[3] = {zenith_i[0] / nz, zenith_i[1] / nz, zenith_i[2] / nz};
     const double u[3] = {u_i[0] / nu, u_i[1] / nu, u_i[2] / nu};
@@ -205,15 +206,15 @@ starcal_status_t starcal_catalog_refract(const starcal_site_t *site, const doubl
         tv[i] = zen[i] - cz * u[i];
     }
     const double sz = sqrt(dot3(tv, tv));
-    const double elev = atan2(cz, sz);
+    const double elev = starcal_atan2(cz, sz);
     double r = 0.0;
     const starcal_status_t st = starcal_catalog_refraction(elev, p_hpa, site->temperature_c, &r);
     if (st != STARCAL_OK) {
         return st;
     }
     if (sz > 0.0) {
-        const double c = cos(r);
-        const double s = sin(r);
+        const double c = starcal_cos(r);
+        const double s = starcal_sin(r);
         for (int i = 0; i < 3; ++i) {
             u_app[i] = c * u[i] + s * tv[i] / sz;
         }

@@ -937,12 +937,12 @@ static void axis_terms(double c, double s, int32_t start, uint32_t n, double *e,
     const double inv2s2 = 1.0 / (2.0 * s * s);
     const double norm = INV_SQRT_2PI / s;
     double t_lo = (double)start - 0.5 - c;
-    double erf_lo = erf(t_lo * k);
-    double phi_lo = norm * exp(-t_lo * t_lo * inv2s2);
+    double erf_lo = starcal_erf(t_lo * k);
+    double phi_lo = norm * starcal_exp(-t_lo * t_lo * inv2s2);
     for (uint32_t i = 0u; i < n; ++i) {
         const double t_hi = t_lo + 1.0;
-        const double erf_hi = erf(t_hi * k);
-        const double phi_hi = norm * exp(-t_hi * t_hi * inv2s2);
+        const double erf_hi = starcal_erf(t_hi * k);
+        const double phi_hi = norm * starcal_exp(-t_hi * t_hi * inv2s2);
         e[i] = 0.5 * (erf_hi - erf_lo);
         if (dc != NULL) {
             dc[i] = phi_lo - phi_hi;
@@ -1104,11 +1104,11 @@ static int windowed_centroid(starcal_centroid_ctx_t *ctx, const window_t *wd, do
         const double inv2s2 = 1.0 / (2.0 * s * s);
         for (uint32_t i = 0u; i < wd->nx; ++i) {
             const double d = (double)(wd->xa + (int32_t)i) - x;
-            wx[i] = exp(-d * d * inv2s2);
+            wx[i] = starcal_exp(-d * d * inv2s2);
         }
         for (uint32_t j = 0u; j < wd->ny; ++j) {
             const double d = (double)(wd->ya + (int32_t)j) - y;
-            wy[j] = exp(-d * d * inv2s2);
+            wy[j] = starcal_exp(-d * d * inv2s2);
         }
         double sw = 0.0, sx = 0.0, sy = 0.0, sr = 0.0;
         for (uint32_t j = 0u; j < wd->ny; ++j) {

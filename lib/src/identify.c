@@ -193,7 +193,7 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
         const double r = sqrt(du * du + dv * dv);
         r_max = (r > r_max) ? r : r_max;
     }
-    const double fov_rad = 2.0 * atan(0.5 * (w > h ? w : h) / f_px);
+    const double fov_rad = 2.0 * starcal_atan(0.5 * (w > h ? w : h) / f_px);
     if (fov_rad < 3.0 * STARCAL_PI / 180.0 || fov_rad > 40.0 * STARCAL_PI / 180.0) {
         return STARCAL_ERR_CONFIG;
     }
@@ -203,7 +203,7 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     ctx->r_max_px = r_max;
     // Cone: farthest corner, stretched by the focal and principal point tolerances, plus
     // the distortion and a loose gate's worth of margin.
-    ctx->field_radius_rad = atan(r_max / f_px) * (1.0 + cfg->focal_tol_rel) +
+    ctx->field_radius_rad = starcal_atan(r_max / f_px) * (1.0 + cfg->focal_tol_rel) +
                             (cfg->pp_tol_px + d + 8.0) / f_px;
     // Pair angle tolerance eps(theta) = eps_noise + min(eps_dist_cap, eps_dist_rel theta)
     // + eps_rel theta: 3-sigma noise of the difference of two centroids; the distortion
@@ -356,8 +356,8 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
             g += grow_per_px * sqrt(du * du + dv * dv);
         }
         g = (g > gate_cap) ? gate_cap : g;
-        double best = INFINITY;
-        double second = INFINITY;
+        double best = HUGE_VAL;
+        double second = HUGE_VAL;
         uint16_t best_j = NONE16;
         for (uint32_t j = 0; j < ctx->n_work; ++j) {
             const uint16_t sj = ctx->order[j];
@@ -736,7 +736,7 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
     uint32_t n = 0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         const uint16_t sj = ctx->field[k].spot;
-        ctx->field[k].zp = NAN;
+        ctx->field[k].zp = (double)NAN;  // explicit: NAN is a float constant
         if (sj == NONE16 || !(ctx->spots[sj].flux > 0.0f)) {
             continue;
         }
@@ -748,7 +748,7 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
         if (!isfinite(mag)) {
             continue;
         }
-        const double zp = log10((double)ctx->spots[sj].flux) + 0.4 * (double)mag;
+        const double zp = starcal_log10((double)ctx->spots[sj].flux) + 0.4 * (double)mag;
         ctx->field[k].zp = zp;
         // Insertion into the sorted scratch (n <= STARCAL_MAX_IDENTIFY_SPOTS).
         uint32_t i = n;
@@ -983,8 +983,8 @@ static double triangle_expect(const starcal_identify_t *ctx, const double *si,
     const double a = side[(longest + 1) % 3];
     const double b = side[(longest + 2) % 3];
     const double c = side[longest];
-    const double pa = 0.5 * (cos(lo_of(ctx, a)) - cos(hi_of(ctx, a)));
-    const double pb = 0.5 * (cos(lo_of(ctx, b)) - cos(hi_of(ctx, b)));
+    const double pa = 0.5 * (starcal_cos(lo_of(ctx, a)) - starcal_cos(hi_of(ctx, a)));
+    const double pb = 0.5 * (starcal_cos(lo_of(ctx, b)) - starcal_cos(hi_of(ctx, b)));
     const double tp = fabs(triple_product(si, sj, sk));
     const double pc = eps_of(ctx, c) * c / (STARCAL_PI * ((tp > 1e-12) ? tp : 1e-12));
     return n * n * n * pa * pb * ((pc < 1.0) ? pc : 1.0);
@@ -1083,8 +1083,8 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
             ++links;
         }
     }
-    const double c_lo = cos(hi_of(ctx, t_ab));
-    const double c_hi = cos(lo_of(ctx, t_ab));
+    const double c_lo = starcal_cos(hi_of(ctx, t_ab));
+    const double c_hi = starcal_cos(lo_of(ctx, t_ab));
     const int sign = (tp > 0.0) ? 1 : -1;
     const uint32_t cap = ctx->cfg.max_candidates_per_triangle;
     int nc = 0;

@@ -143,7 +143,7 @@ static void robust(const starcal_lm_t *lm, double t2, uint32_t rows, double *w, 
     // Cauchy
     const double z = t2 / (c * c);
     *w = 1.0 / (1.0 + z);
-    *rho = c * c * log1p(z);
+    *rho = c * c * starcal_log1p(z);
 }
 
 static void acc_reset(starcal_lm_t *lm)

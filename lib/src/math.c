@@ -62,7 +62,7 @@ double starcal_v3_angle(const double a[3], const double b[3])
 {
     double c[3];
     starcal_v3_cross(a, b, c);
-    return atan2(starcal_v3_norm(c), starcal_v3_dot(a, b));
+    return starcal_atan2(starcal_v3_norm(c), starcal_v3_dot(a, b));
 }
 
 // ---- 3x3 matrices ------------------------------------------------------------------
@@ -287,8 +287,8 @@ void starcal_q_exp(const double theta[3], double q[4])
         c = 1.0 - a2 / 2.0 + a2 * a2 / 24.0;
         s_over = 0.5 * (1.0 - a2 / 6.0 + a2 * a2 / 120.0);
     } else {
-        c = cos(a);
-        s_over = sin(a) / ang;
+        c = starcal_cos(a);
+        s_over = starcal_sin(a) / ang;
     }
     q[0] = c;
     q[1] = theta[0] * s_over;
@@ -308,7 +308,7 @@ void starcal_q_log(const double q[4], double theta[3])
         const double w = c[0];
         k = (2.0 / w) * (1.0 - (n * n) / (3.0 * w * w));
     } else {
-        k = 2.0 * atan2(n, c[0]) / n;
+        k = 2.0 * starcal_atan2(n, c[0]) / n;
     }
     theta[0] = c[1] * k;
     theta[1] = c[2] * k;
@@ -334,19 +334,19 @@ void starcal_m3_to_euler_zyx(const double m[3][3], double p[3])
 {
     // C = Rz(p3) Ry(p2) Rx(p1): C20 = -sin p2, C21 = cos p2 sin p1, C22 = cos p2 cos p1,
     // C10 = sin p3 cos p2, C00 = cos p3 cos p2.
-    p[1] = atan2(-m[2][0], sqrt(m[0][0] * m[0][0] + m[1][0] * m[1][0]));
-    p[0] = atan2(m[2][1], m[2][2]);
-    p[2] = atan2(m[1][0], m[0][0]);
+    p[1] = starcal_atan2(-m[2][0], sqrt(m[0][0] * m[0][0] + m[1][0] * m[1][0]));
+    p[0] = starcal_atan2(m[2][1], m[2][2]);
+    p[2] = starcal_atan2(m[1][0], m[0][0]);
 }
 
 void starcal_m3_from_euler_zyx(const double p[3], double m[3][3])
 {
-    const double c1 = cos(p[0]);
-    const double s1 = sin(p[0]);
-    const double c2 = cos(p[1]);
-    const double s2 = sin(p[1]);
-    const double c3 = cos(p[2]);
-    const double s3 = sin(p[2]);
+    const double c1 = starcal_cos(p[0]);
+    const double s1 = starcal_sin(p[0]);
+    const double c2 = starcal_cos(p[1]);
+    const double s2 = starcal_sin(p[1]);
+    const double c3 = starcal_cos(p[2]);
+    const double s3 = starcal_sin(p[2]);
     m[0][0] = c3 * c2;
     m[0][1] = c3 * s2 * s1 - s3 * c1;
     m[0][2] = c3 * s2 * c1 + s3 * s1;

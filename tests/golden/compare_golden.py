@@ -6,12 +6,12 @@
 
 The command is the host golden_host or the QEMU command line of fw_golden. Output lines
 between "GOLDEN BEGIN" and "GOLDEN END <n>" are `<battery>/<key> <value>`, value being the
-16 hex digits of a double's IEEE-754 bits, i<decimal> for integers, or ~<16 hex digits>
-for a result that went through a libm transcendental (sin, cos, atan2): glibc and newlib
-implement those differently, so they may differ by TOL_LIBM_ABS (all such golden values
-are of order 1: quaternion components, angles up to pi, rotation matrix elements).
-Every other difference fails, with the key, both values decoded and their distance in
-units in the last place.
+16 hex digits of a double's IEEE-754 bits or i<decimal> for integers. Every value must
+be bit-identical: lib uses its own elementary functions (lib/src/elem.c), so nothing
+depends on the C library's sin/cos/atan2 any more. The former class of `~<hex>` values
+(libm results compared to 4e-15) is gone; a `~` value is refused as malformed, so the
+class cannot come back unnoticed. A difference fails with the key, both values decoded
+and their distance in units in the last place.
 """
 import argparse
 import struct
@@ -19,9 +19,6 @@ import subprocess
 import sys
 
 RUN_TIMEOUT_S = 100
-# libm results: glibc vs newlib-nano give at most a few ulp on the inputs, amplified by at
-# most ~10x through exp(log()) in slerp; 4e-15 is 18 ulp of 1.0 (observed: 4.4e-16).
-TOL_LIBM_ABS = 4e-15
 MAX_REPORTED = 25
 
 
@@ -41,21 +38,23 @@ def extract(text, origin):
                 sys.exit(f"golden: {origin} has no lines")
             return body
         parts = line.split(" ")
-        if len(parts) != 2:
+        if len(parts) != 2 or not valid_value(parts[1]):
             sys.exit(f"golden: malformed line in {origin}: {line!r}")
         body.append((parts[0], parts[1]))
     sys.exit(f"golden: no 'GOLDEN END' line in {origin} (the program stopped early?)")
 
 
-def to_float(value):
-    bits = int(value.lstrip("~"), 16)
-    return struct.unpack("<d", struct.pack("<Q", bits))[0]
+def valid_value(value):
+    """i<decimal> or exactly 16 lower-case hex digits (no `~` tolerance class)."""
+    if value.startswith("i"):
+        return value[1:].lstrip("-").isdigit()
+    return len(value) == 16 and all(c in "0123456789abcdef" for c in value)
 
 
 def decode(value):
     if value.startswith("i"):
         return value
-    bits = int(value.lstrip("~"), 16)
+    bits = int(value, 16)
     return repr(struct.unpack("<d", struct.pack("<Q", bits))[0])
 
 
@@ -64,7 +63,7 @@ def ulps(a, b):
         return "-"
 
     def ordered(h):
-        u = int(h.lstrip("~"), 16)
+        u = int(h, 16)
         return (1 << 63) - u if u >> 63 else u + (1 << 63)
 
     return str(abs(ordered(a) - ordered(b)))
@@ -114,34 +113,14 @@ def main():
               f"missing {missing}, extra {extra}; rebuild the host golden output from the "
               "same sources")
         return 1
-    bad = []
-    n_libm = 0
-    n_libm_exact = 0
-    libm_max_diff = 0.0
-    libm_max_ulp = 0
-    for (key, w), (_, g) in zip(want, got):
-        if w.startswith("~") and g.startswith("~"):
-            n_libm += 1
-            if w == g:
-                n_libm_exact += 1
-                continue
-            diff = abs(to_float(w) - to_float(g))
-            if not diff <= TOL_LIBM_ABS:
-                bad.append((key, w, g))
-                continue
-            libm_max_diff = max(libm_max_diff, diff)
-            libm_max_ulp = max(libm_max_ulp, int(ulps(w, g)))
-        elif w != g:
-            bad.append((key, w, g))
+    bad = [(key, w, g) for (key, w), (_, g) in zip(want, got) if w != g]
     for key, w, g in bad[:MAX_REPORTED]:
         print(f"DIFF {key}: expected {w} ({decode(w)}) got {g} ({decode(g)}), "
               f"{ulps(w, g)} ulp")
     if bad:
         print(f"golden: {len(bad)} of {len(want)} values differ")
         return 1
-    print(f"golden: {len(want) - n_libm} values bit-identical to {args.expected}; "
-          f"{n_libm} libm-dependent values: {n_libm_exact} bit-identical, the others within "
-          f"{libm_max_diff:.3g} (max {libm_max_ulp} ulp, tolerance {TOL_LIBM_ABS:g})")
+    print(f"golden: all {len(want)} values bit-identical to {args.expected}")
     return 0
 
 

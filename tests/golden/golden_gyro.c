@@ -3,10 +3,9 @@
 // the window's re-referenced attitudes and row attitudes. The per-step rotations stay
 // below 1e-4 rad, where starcal_q_exp uses its series, so every value is built from
 // + - * / and sqrt only. Statuses, rates, sigmas and times are compared bit for bit.
-// Quaternions are emitted with the _libm variant: on the Cortex-M7 they are all
-// bit-identical too (the comparison counts them), but on the Cortex-M4F (software double)
-// 3 of the ~100 quaternions below (rate2.201, window.q_row.2 and .4) came out 1 ulp
-// away; the cause is not found yet.
+// Quaternions too: they were once compared to a tolerance because 3 of them
+// (rate2.201, window.q_row.2 and .4) came out 1 ulp away on the Cortex-M4F while libm's
+// sin/cos were in use; with lib's own elementary functions all are bit-identical.
 #include "golden.h"
 #include "sc_test.h"
 #include "starcal_gyro.h"
@@ -70,15 +69,15 @@ static void run_gyro(starcal_gyro_input_t input, uint32_t stencil, const char *n
         const starcal_status_t st = starcal_gyro_attitude_at(&g_gyro, t_q[i], dt_q[i], q, w);
         sc_golden_i64(sc_golden_key(key, name, 100u + i), st);
         if (st == STARCAL_OK) {
-            sc_golden_f64s_libm(sc_golden_key(key, name, 200u + i), q, 4u);
+            sc_golden_f64s(sc_golden_key(key, name, 200u + i), q, 4u);
             sc_golden_f64s(sc_golden_key(key, name, 300u + i), w, 3u);
         }
     }
     starcal_gyro_prediction_t p;
     sc_golden_i64(sc_golden_key(key, name, 400u),
                   starcal_gyro_predict(&g_gyro, 990000, 1195000, &p));
-    sc_golden_f64s_libm(sc_golden_key(key, name, 401u), p.q_g_gref, 4u);
-    sc_golden_f64s_libm(sc_golden_key(key, name, 402u), p.q_to_from, 4u);
+    sc_golden_f64s(sc_golden_key(key, name, 401u), p.q_g_gref, 4u);
+    sc_golden_f64s(sc_golden_key(key, name, 402u), p.q_to_from, 4u);
     sc_golden_f64(sc_golden_key(key, name, 403u), p.sigma_rad);
     sc_golden_f64(sc_golden_key(key, name, 404u), p.extrapolated_s);
 }
@@ -115,11 +114,11 @@ static void run_window(void)
         double q_row[4];
         sc_golden_i64(sc_golden_key(key, "window.frame_status", f),
                       starcal_window_frame(&g_win, f, &fr));
-        sc_golden_f64s_libm(sc_golden_key(key, "window.q", f), fr.q_gk_g0, 4u);
+        sc_golden_f64s(sc_golden_key(key, "window.q", f), fr.q_gk_g0, 4u);
         sc_golden_f64s(sc_golden_key(key, "window.w", f), fr.w_g_rad_s, 3u);
         sc_golden_i64(sc_golden_key(key, "window.row_status", f),
                       starcal_window_row_attitude(&g_win, f, 900.5, q_row, NULL));
-        sc_golden_f64s_libm(sc_golden_key(key, "window.q_row", f), q_row, 4u);
+        sc_golden_f64s(sc_golden_key(key, "window.q_row", f), q_row, 4u);
     }
     sc_golden_i64("window.duration_us", (long)starcal_window_duration_us(&g_win));
 }

@@ -19,17 +19,14 @@ static void put_line(const char *key, const char *value)
     ++g_lines;
 }
 
-static void put_f64(const char *key, double v, int libm)
+static void put_f64(const char *key, double v)
 {
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
     // newlib-nano's printf has no %llx: print the bits nibble by nibble.
     static const char digits[] = "0123456789abcdef";
-    char hex[18];
+    char hex[17];
     size_t n = 0;
-    if (libm) {
-        hex[n++] = '~';
-    }
     for (int i = 0; i < 16; ++i) {
         hex[n++] = digits[(bits >> (unsigned)(60 - 4 * i)) & 0xFu];
     }
@@ -39,12 +36,7 @@ static void put_f64(const char *key, double v, int libm)
 
 void sc_golden_f64(const char *key, double v)
 {
-    put_f64(key, v, 0);
-}
-
-void sc_golden_f64_libm(const char *key, double v)
-{
-    put_f64(key, v, 1);
+    put_f64(key, v);
 }
 
 const char *sc_golden_key(char *buf, const char *prefix, unsigned i)
@@ -58,14 +50,6 @@ void sc_golden_f64s(const char *key, const double *v, size_t n)
     char k[64];
     for (size_t i = 0; i < n; ++i) {
         sc_golden_f64(sc_golden_key(k, key, (unsigned)i), v[i]);
-    }
-}
-
-void sc_golden_f64s_libm(const char *key, const double *v, size_t n)
-{
-    char k[64];
-    for (size_t i = 0; i < n; ++i) {
-        sc_golden_f64_libm(sc_golden_key(k, key, (unsigned)i), v[i]);
     }
 }
 

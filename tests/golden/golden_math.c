@@ -1,6 +1,7 @@
 // Golden battery of lib/math: quaternion algebra, exp/log (incl. the small-angle series
 // and pi), slerp, Euler angles, and the dense solvers on fixed random SPD systems.
-// exp/log/slerp/Euler/angle call sin, cos or atan2 and are emitted as libm results.
+// exp/log/slerp/Euler/angle go through lib's own sin, cos and atan2 (lib/src/elem.c) and
+// are compared bit for bit like everything else.
 #include "golden.h"
 #include "sc_test.h"
 #include "starcal_math.h"
@@ -69,18 +70,18 @@ static void quaternions(void)
         starcal_q_rotate(a, v, rv);
         sc_golden_f64s(sc_golden_key(key, "q_rotate", n), rv, 3);
         starcal_q_log(a, th);
-        sc_golden_f64s_libm(sc_golden_key(key, "q_log", n), th, 3);
+        sc_golden_f64s(sc_golden_key(key, "q_log", n), th, 3);
         starcal_q_slerp(a, b, sc_rng_uniform(&r), sl);
-        sc_golden_f64s_libm(sc_golden_key(key, "q_slerp", n), sl, 4);
+        sc_golden_f64s(sc_golden_key(key, "q_slerp", n), sl, 4);
         starcal_m3_to_euler_zyx(m, eu);
-        sc_golden_f64s_libm(sc_golden_key(key, "euler_zyx", n), eu, 3);
+        sc_golden_f64s(sc_golden_key(key, "euler_zyx", n), eu, 3);
         // Exact inputs (not eu, which already carries atan2's last bit).
         const double p_rad[3] = {sc_rng_range(&r, -3.0, 3.0), sc_rng_range(&r, -1.5, 1.5),
                                  sc_rng_range(&r, -3.0, 3.0)};
         starcal_m3_from_euler_zyx(p_rad, me);
-        sc_golden_f64s_libm(sc_golden_key(key, "from_euler_zyx", n), &me[0][0], 9);
+        sc_golden_f64s(sc_golden_key(key, "from_euler_zyx", n), &me[0][0], 9);
         sc_golden_f64(sc_golden_key(key, "m3_det", n), starcal_m3_det(m));
-        sc_golden_f64_libm(sc_golden_key(key, "v3_angle", n), starcal_v3_angle(v, rv));
+        sc_golden_f64(sc_golden_key(key, "v3_angle", n), starcal_v3_angle(v, rv));
     }
 }
 
@@ -102,10 +103,10 @@ static void exp_log_edges(void)
             // The series branch: arithmetic only, so bit-identical.
             sc_golden_f64s(sc_golden_key(key, "q_exp_series", i), q, 4);
         } else {
-            sc_golden_f64s_libm(sc_golden_key(key, "q_exp", i), q, 4);
+            sc_golden_f64s(sc_golden_key(key, "q_exp", i), q, 4);
         }
         starcal_q_log(q, back);
-        sc_golden_f64s_libm(sc_golden_key(key, "q_log_exp", i), back, 3);
+        sc_golden_f64s(sc_golden_key(key, "q_log_exp", i), back, 3);
     }
 }
 
