@@ -5,35 +5,20 @@
 
 Both must print a result block between "FWE2E BEGIN" and "FWE2E END <n>" (lines
 `key d <16 hex digits of the double> <decimal>` or `key i <integer>`) and exit 0 (the
-calibration accepted). The keys must be the same and integers equal. glibc and newlib
-differ in the last bits of sin/cos/atan2, and the differences propagate through
-identification and the least-squares solve, so doubles are compared to a relative
-tolerance:
-  REL_TOL (1e-9)              every estimate: camera parameters, mounting, attitudes,
-                              residual RMS, rotation extents, installed model;
-  REL_TOL_UNCERTAINTY (1e-7)  the uncertainties (keys UNCERTAINTY_KEYS: sigma, condition
-                              number, corner distortion sigma). They come from inverting
-                              normal matrices of condition number ~1.7e6 plus the
-                              gyro-noise propagation, so last-bit differences of the
-                              final point grow to a few 1e-9 (observed worst 7.1e-9 on
-                              the mounting sigma); 1e-7 still catches any real change.
-The LM iteration count may differ by ITER_SLACK: both runs converge to the same point
-(within 1e-11 relative) but the last, cost-neutral iterations depend on rounding.
-Prints every differing value with both values, the bit-identical count and the worst
-relative difference per class; the firmware's measurement lines are passed through.
+calibration accepted). The keys must be the same and every value bit-identical: lib uses
+its own elementary functions (lib/src/elem.c, + - * / sqrt floor only) instead of libm's
+sin/cos/atan2/..., so nothing rounds differently between glibc and newlib any more and
+the whole calibration (identification, LM iterations, covariance) repeats bit for bit.
+(Before, with libm, the estimates agreed to 1.4e-11 relative, the uncertainties to
+7.1e-9, and the LM took 29 iterations on the host and 27 on the M7; the tolerances that
+allowed this are gone.) Prints every differing value with both values and its relative
+difference, and the bit-identical count; the firmware's measurement lines are passed
+through.
 """
 import argparse
 import struct
 import subprocess
 import sys
-
-REL_TOL = 1e-9
-REL_TOL_UNCERTAINTY = 1e-7
-UNCERTAINTY_KEYS = ("result.sigma.", "result.sigma_plain.", "result.mounting_sigma_rad.",
-                    "result.gyro_bias_sigma_rad_s.", "result.time_offset_sigma_s",
-                    "result.condition_number", "result.dist_corner_sigma_px")
-ITER_SLACK = {"result.iterations": 3}
-
 
 def run(cmd, timeout, what):
     try:
@@ -73,52 +58,39 @@ def dbl(h):
 
 
 def compare(h, f):
-    """Print the differences of two result blocks; return how many are beyond tolerance."""
+    """Print the differences of two result blocks; return how many values differ."""
     if [k for k, _, _ in h] != [k for k, _, _ in f]:
         print(f"fw_e2e: key lists differ: host {[k for k, _, _ in h]} firmware {[k for k, _, _ in f]}")
         return 1 + len(h)
     bad = 0
     identical = 0
-    worst = {"estimate": (0.0, "-"), "uncertainty": (0.0, "-")}
     for (key, kind, hv), (_, fkind, fv) in zip(h, f):
         if kind != fkind:
             print(f"fw_e2e: {key}: kind {kind} vs {fkind}")
             bad += 1
             continue
-        if kind == "i":
-            slack = ITER_SLACK.get(key, 0)
-            if hv != fv:
-                ok = abs(int(hv) - int(fv)) <= slack
-                print(f"fw_e2e: {key}: host {hv} firmware {fv} ({'ok' if ok else 'FAIL'}, "
-                      f"allowed difference {slack})")
-                bad += 0 if ok else 1
-            continue
         if hv == fv:
             identical += 1
             continue
-        cls = "uncertainty" if key.startswith(UNCERTAINTY_KEYS) else "estimate"
-        tol = REL_TOL_UNCERTAINTY if cls == "uncertainty" else REL_TOL
+        bad += 1
+        if kind == "i":
+            print(f"fw_e2e: {key}: host {hv} firmware {fv} (FAIL)")
+            continue
         x, y = dbl(hv), dbl(fv)
         scale = max(abs(x), abs(y))
         rel = abs(x - y) / scale if scale > 0 else 0.0
-        if rel > worst[cls][0]:
-            worst[cls] = (rel, key)
-        ok = rel <= tol
-        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} "
-              f"({'ok' if ok else 'FAIL'}, {cls} tolerance {tol:g})")
-        if not ok:
-            bad += 1
+        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} (FAIL: not bit-identical)")
     n_d = sum(1 for _, k, _ in h if k == "d")
-    print(f"fw_e2e: {len(h)} values, {identical} of {n_d} doubles bit-identical; worst relative "
-          f"difference: estimates {worst['estimate'][0]:.3g} ({worst['estimate'][1]}, tolerance "
-          f"{REL_TOL:g}), uncertainties {worst['uncertainty'][0]:.3g} "
-          f"({worst['uncertainty'][1]}, tolerance {REL_TOL_UNCERTAINTY:g})")
+    n_i = len(h) - n_d
+    same_d = sum(1 for (_, k, a), (_, _, b) in zip(h, f) if k == "d" and a == b)
+    print(f"fw_e2e: {len(h)} values, {identical} identical: {same_d} of {n_d} doubles "
+          f"bit-identical, {identical - same_d} of {n_i} integers equal")
     return bad
 
 
 def selftest():
-    """The comparison must fail on a changed integer, a double beyond its tolerance and a
-    different key list, and pass within tolerance."""
+    """The comparison must fail on a changed integer, a double 1 ulp off and a different
+    key list, and pass on identical blocks."""
     base = [("result.f_mm", "d", "403999e0e3e793e4"), ("result.sigma.0", "d", "3fe5f39a422ee89e"),
             ("result.flags", "i", "0"), ("result.iterations", "i", "29")]
 
@@ -131,13 +103,11 @@ def selftest():
 
     cases = [
         ("identical", base, 0),
-        ("f within 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 0),
-        ("f off by 2e-9", with_value("result.f_mm", scaled(base[0][2], 1 + 2e-9)), 1),
-        ("sigma off by 5e-8", with_value("result.sigma.0", scaled(base[1][2], 1 + 5e-8)), 0),
-        ("sigma off by 2e-7", with_value("result.sigma.0", scaled(base[1][2], 1 + 2e-7)), 1),
+        ("f 1 ulp off", with_value("result.f_mm", "403999e0e3e793e5"), 1),
+        ("f off by 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 1),
+        ("sigma 1 ulp off", with_value("result.sigma.0", "3fe5f39a422ee89f"), 1),
         ("flags changed", with_value("result.flags", "1"), 1),
-        ("iterations +3", with_value("result.iterations", "32"), 0),
-        ("iterations +4", with_value("result.iterations", "33"), 1),
+        ("iterations +1", with_value("result.iterations", "30"), 1),
         ("key missing", base[:-1], 1),
     ]
     failed = 0

@@ -247,20 +247,39 @@ void starcal_sincos(double x, double *s, double *c)
     }
 }
 
+// sin or cos alone: only the kernel the quadrant needs (sin x = +-sin r or +-cos r).
+// Bit-identical to starcal_sincos (the same operations on the same values).
+static double sin_or_cos(double x, int32_t shift)
+{
+    if (!(fabs(x) <= STARCAL_ELEM_TRIG_MAX_RAD)) {
+        return elem_nan();
+    }
+    if (fabs(x) < 0x1p-27) {
+        return shift == 0 ? x : 1.0;
+    }
+    double rh;
+    double rl;
+    double t;
+    const int32_t q = (trig_reduce(x, &rh, &rl) + shift) & 3;
+    // cos x = sin(x + pi/2): quadrant q + 1.
+    double v;
+    if ((q & 1) == 0) {
+        v = sin_kernel(rh, rl, &t);
+    } else {
+        v = cos_kernel(rh, rl, &t);
+    }
+    const double r = v + t;
+    return q >= 2 ? -r : r;
+}
+
 double starcal_sin(double x)
 {
-    double s;
-    double c;
-    starcal_sincos(x, &s, &c);
-    return s;
+    return sin_or_cos(x, 0);
 }
 
 double starcal_cos(double x)
 {
-    double s;
-    double c;
-    starcal_sincos(x, &s, &c);
-    return c;
+    return sin_or_cos(x, 1);
 }
 
 double starcal_tan(double x)

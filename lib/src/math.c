@@ -287,8 +287,9 @@ void starcal_q_exp(const double theta[3], double q[4])
         c = 1.0 - a2 / 2.0 + a2 * a2 / 24.0;
         s_over = 0.5 * (1.0 - a2 / 6.0 + a2 * a2 / 120.0);
     } else {
-        c = starcal_cos(a);
-        s_over = starcal_sin(a) / ang;
+        double s;
+        starcal_sincos(a, &s, &c);
+        s_over = s / ang;
     }
     q[0] = c;
     q[1] = theta[0] * s_over;
@@ -341,12 +342,15 @@ void starcal_m3_to_euler_zyx(const double m[3][3], double p[3])
 
 void starcal_m3_from_euler_zyx(const double p[3], double m[3][3])
 {
-    const double c1 = starcal_cos(p[0]);
-    const double s1 = starcal_sin(p[0]);
-    const double c2 = starcal_cos(p[1]);
-    const double s2 = starcal_sin(p[1]);
-    const double c3 = starcal_cos(p[2]);
-    const double s3 = starcal_sin(p[2]);
+    double c1;
+    double s1;
+    double c2;
+    double s2;
+    double c3;
+    double s3;
+    starcal_sincos(p[0], &s1, &c1);
+    starcal_sincos(p[1], &s2, &c2);
+    starcal_sincos(p[2], &s3, &c3);
     m[0][0] = c3 * c2;
     m[0][1] = c3 * s2 * s1 - s3 * c1;
     m[0][2] = c3 * s2 * c1 + s3 * s1;

@@ -3,9 +3,10 @@
 // the window's re-referenced attitudes and row attitudes. The per-step rotations stay
 // below 1e-4 rad, where starcal_q_exp uses its series, so every value is built from
 // + - * / and sqrt only. Statuses, rates, sigmas and times are compared bit for bit.
-// Quaternions too: they were once compared to a tolerance because 3 of them
-// (rate2.201, window.q_row.2 and .4) came out 1 ulp away on the Cortex-M4F while libm's
-// sin/cos were in use; with lib's own elementary functions all are bit-identical.
+// Quaternions too. On the Cortex-M4F (software double) 3 of them (rate2.201,
+// window.q_row.2 and .4) come out 1 ulp away, with libm and with lib's own elementary
+// functions alike; the cause is not found yet (compare_golden.py KNOWN_M4F_1ULP lets
+// exactly these differ by 1 ulp there, and nothing on the host or the M7).
 #include "golden.h"
 #include "sc_test.h"
 #include "starcal_gyro.h"

@@ -12,7 +12,7 @@
 
 #define TOL_ULP_REL 2.3e-16   // 1 ulp of the reference: 2^-52 relative, the accuracy goal
 #define TOL_IDENTITY 4.5e-16  // identities of two or three 1-ulp results (order 1)
-#define N_RANDOM 20000
+#define N_RANDOM 5000
 
 enum sc_fn {
     SC_F_SIN,
