@@ -2,6 +2,7 @@
 // measured with port/cortex-m/sc_icount.h. Each figure is one call on fixed inputs,
 // minus the empty-call overhead; the counts are deterministic. Prints PASS when every
 // kernel returned STARCAL_OK.
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 
@@ -85,6 +86,107 @@ static void k_chol_solve(void *arg)
     starcal_mat_chol_solve(CHOL_N, g_l, g_b, g_x);
 }
 
+// lib's elementary functions (lib/src/elem.c) and newlib's libm on the same arguments
+// (volatile, so the compiler cannot fold them): small (no reduction) and reduced.
+static volatile double g_arg_small = 0.6;
+static volatile double g_arg_big = 2.5;
+static volatile double g_arg_y = 0.3;
+static volatile double g_arg_neg = -1.3;
+static volatile double g_sink;
+
+static void k_elem_sin_small(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_sin(g_arg_small);
+}
+
+static void k_libm_sin_small(void *arg)
+{
+    (void)arg;
+    g_sink = sin(g_arg_small);
+}
+
+static void k_elem_sin_big(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_sin(g_arg_big);
+}
+
+static void k_libm_sin_big(void *arg)
+{
+    (void)arg;
+    g_sink = sin(g_arg_big);
+}
+
+static void k_elem_sincos(void *arg)
+{
+    (void)arg;
+    double s;
+    double c;
+    starcal_sincos(g_arg_big, &s, &c);
+    g_sink = s + c;
+}
+
+static void k_elem_atan2(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_atan2(g_arg_y, g_arg_small);
+}
+
+static void k_libm_atan2(void *arg)
+{
+    (void)arg;
+    g_sink = atan2(g_arg_y, g_arg_small);
+}
+
+static void k_elem_asin(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_asin(g_arg_small);
+}
+
+static void k_libm_asin(void *arg)
+{
+    (void)arg;
+    g_sink = asin(g_arg_small);
+}
+
+static void k_elem_exp(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_exp(g_arg_neg);
+}
+
+static void k_libm_exp(void *arg)
+{
+    (void)arg;
+    g_sink = exp(g_arg_neg);
+}
+
+static void k_elem_log1p(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_log1p(g_arg_y);
+}
+
+static void k_libm_log1p(void *arg)
+{
+    (void)arg;
+    g_sink = log1p(g_arg_y);
+}
+
+static void k_elem_erf(void *arg)
+{
+    (void)arg;
+    g_sink = starcal_erf(g_arg_small);
+}
+
+static void k_libm_erf(void *arg)
+{
+    (void)arg;
+    g_sink = erf(g_arg_small);
+}
+
 static void report(const char *name, sc_icount_fn_t fn)
 {
     g_status = STARCAL_OK;
@@ -117,6 +219,21 @@ int main(void)
     report("starcal_camera_unproject", k_unproject);
     report("copy 24x24 + starcal_mat_cholesky(24)", k_cholesky);
     report("starcal_mat_chol_solve(24)", k_chol_solve);
+    report("starcal_sin(0.6)", k_elem_sin_small);
+    report("newlib sin(0.6)", k_libm_sin_small);
+    report("starcal_sin(2.5)", k_elem_sin_big);
+    report("newlib sin(2.5)", k_libm_sin_big);
+    report("starcal_sincos(2.5)", k_elem_sincos);
+    report("starcal_atan2(0.3, 0.6)", k_elem_atan2);
+    report("newlib atan2(0.3, 0.6)", k_libm_atan2);
+    report("starcal_asin(0.6)", k_elem_asin);
+    report("newlib asin(0.6)", k_libm_asin);
+    report("starcal_exp(-1.3)", k_elem_exp);
+    report("newlib exp(-1.3)", k_libm_exp);
+    report("starcal_log1p(0.3)", k_elem_log1p);
+    report("newlib log1p(0.3)", k_libm_log1p);
+    report("starcal_erf(0.6)", k_elem_erf);
+    report("newlib erf(0.6)", k_libm_erf);
     if (g_failures != 0) {
         (void)printf("FAIL: %d kernel(s) did not return STARCAL_OK\n", g_failures);
         return 1;
