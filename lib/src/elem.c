@@ -469,15 +469,13 @@ double starcal_atan2(double y, double x)
     double r;
     if (ay == 0.0) {
         r = x_neg ? k_pi_hi : 0.0;  // atan2(+-0, +0 or x > 0) = +-0; (+-0, -0 or x < 0) = +-pi
-    } else if (ax == 0.0) {
-        r = k_pio2_hi;
     } else if (ax == HUGE_VAL) {
         if (ay == HUGE_VAL) {
             r = x_neg ? 0x1.2d97c7f3321d2p+1 : 0x1.921fb54442d18p-1;  // 3pi/4, pi/4
         } else {
             r = x_neg ? k_pi_hi : 0.0;
         }
-    } else if (ay == HUGE_VAL) {
+    } else if (ax == 0.0 || ay == HUGE_VAL) {  // on the y axis
         r = k_pio2_hi;
     } else {
         double lo;
