@@ -286,12 +286,82 @@ static void test_identities(void **state)
     }
 }
 
+// The design rests on sqrt being correctly rounded on every target (IEEE-754 requires
+// it): s = sqrt(x) must satisfy |x - s^2| <= s ulp(s) (the midpoints (s +- ulp/2)^2 bound
+// x), with x - s^2 formed exactly (Dekker product, Veltkamp split).
+static void test_sqrt_correctly_rounded(void **state)
+{
+    (void)state;
+    sc_rng_t r = {0xabcdu};
+    unsigned bad = 0;
+    for (int i = 0; i < 4 * N_RANDOM; ++i) {
+        const double x =
+            (i % 2) ? sc_rng_range(&r, 0.25, 4.0) : 1.0 - sc_rng_range(&r, 0.0, 1e-6);
+        const double s = sqrt(x);
+        const double c = 134217729.0 * s;
+        const double sh = c - (c - s);
+        const double sl = s - sh;
+        const double p = s * s;
+        const double e = (((sh * sh - p) + 2.0 * sh * sl)) + sl * sl;
+        const double res = (x - p) - e;
+        const double u = (s < 1.0) ? 0x1p-53 : 0x1p-52;
+        if (!(fabs(res) <= s * u)) {
+            if (bad < 5u) {
+                print_message("sqrt(%.17g) = %.17g not correctly rounded (residual %.3g)\n", x, s,
+                              res);
+            }
+            ++bad;
+        }
+    }
+    assert_int_equal(bad, 0);
+}
+
+static double split_hi(double a)
+{
+    const double c = 134217729.0 * a;
+    return c - (c - a);
+}
+
+// Division and multiplication must be correctly rounded too: q = a/b with
+// |a - q b| <= |b| ulp(q)/2, p = a b with the exact error |a b - p| <= ulp(p)/2.
+static void test_div_mul_correctly_rounded(void **state)
+{
+    (void)state;
+    sc_rng_t r = {0x77u};
+    unsigned bad = 0;
+    for (int i = 0; i < 4 * N_RANDOM; ++i) {
+        const double a = (i % 2) ? 1.0 : sc_rng_range(&r, 1.0, 2.0);
+        const double b =
+            (i % 4 < 2) ? 1.0 - sc_rng_range(&r, 0.0, 1e-6) : sc_rng_range(&r, 1.0, 2.0);
+        const double q = a / b;  // in (0.5, 2]
+        const double qh = split_hi(q);
+        const double ql = q - qh;
+        const double bh = split_hi(b);
+        const double bl = b - bh;
+        const double p = q * b;
+        const double e = (((qh * bh - p) + qh * bl) + ql * bh) + ql * bl;
+        const double res = (a - p) - e;
+        const double uq = (q < 1.0) ? 0x1p-53 : 0x1p-52;
+        const double up = (p < 1.0) ? 0x1p-53 : 0x1p-52;
+        if (!(fabs(res) <= 0.5 * b * uq) || !(fabs(e) <= 0.5 * up)) {
+            if (bad < 5u) {
+                print_message("%.17g / %.17g = %.17g: residual %.3g, product error %.3g\n", a, b,
+                              q, res, e);
+            }
+            ++bad;
+        }
+    }
+    assert_int_equal(bad, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_reference_values),
         cmocka_unit_test(test_special_values),
         cmocka_unit_test(test_identities),
+        cmocka_unit_test(test_sqrt_correctly_rounded),
+        cmocka_unit_test(test_div_mul_correctly_rounded),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
