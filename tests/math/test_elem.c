@@ -333,6 +333,15 @@ static void test_div_mul_correctly_rounded(void **state)
         const double a = (i % 2) ? 1.0 : sc_rng_range(&r, 1.0, 2.0);
         const double b =
             (i % 4 < 2) ? 1.0 - sc_rng_range(&r, 0.0, 1e-6) : sc_rng_range(&r, 1.0, 2.0);
+        // Scaled by powers of two (+-2^40) the quotient and product keep their mantissa:
+        // this exercises the exponent paths of software double.
+        const int ea = (int)(sc_rng_uniform(&r) * 80.0) - 40;
+        const int eb = (int)(sc_rng_uniform(&r) * 80.0) - 40;
+        const double sa = ldexp(a, ea);
+        const double sb = ldexp(b, eb);
+        if (sa / sb != ldexp(a / b, ea - eb) || sa * sb != ldexp(a * b, ea + eb)) {
+            ++bad;
+        }
         const double q = a / b;  // in (0.5, 2]
         const double qh = split_hi(q);
         const double ql = q - qh;
