@@ -363,6 +363,52 @@ static void test_div_mul_correctly_rounded(void **state)
     assert_int_equal(bad, 0);
 }
 
+// v (an integer below 2^64) rounded to 53 significant bits, ties to even (the exact
+// reference for sums of doubles that are multiples of 2^-62).
+static uint64_t round53(uint64_t v)
+{
+    int msb = 63;
+    while (msb > 0 && ((v >> (unsigned)msb) & 1u) == 0u) {
+        --msb;
+    }
+    if (msb <= 52) {
+        return v;
+    }
+    const unsigned sh = (unsigned)(msb - 52);
+    uint64_t q = v >> sh;
+    const uint64_t rem = v & ((UINT64_C(1) << sh) - 1u);
+    const uint64_t half = UINT64_C(1) << (sh - 1u);
+    if (rem > half || (rem == half && (q & 1u) != 0u)) {
+        ++q;
+    }
+    return q << sh;
+}
+
+// Addition and subtraction are correctly rounded: a, b in [2^-10, 1.9) are multiples of
+// 2^-62, so a + b and a - b are compared with the exact integer sum rounded to 53 bits.
+static void test_add_sub_correctly_rounded(void **state)
+{
+    (void)state;
+    sc_rng_t r = {0x4242u};
+    unsigned bad = 0;
+    for (int i = 0; i < 4 * N_RANDOM; ++i) {
+        const double a = sc_rng_range(&r, 1.0, 1.9);
+        const double b = ldexp(sc_rng_range(&r, 1.0, 1.9), -(int)(sc_rng_uniform(&r) * 11.0));
+        const uint64_t ia = (uint64_t)ldexp(a, 62);
+        const uint64_t ib = (uint64_t)ldexp(b, 62);
+        const double sum = a + b;
+        const double dif = a - b;
+        if ((uint64_t)ldexp(sum, 62) != round53(ia + ib) ||
+            (uint64_t)ldexp(fabs(dif), 62) != round53(ia > ib ? ia - ib : ib - ia)) {
+            if (bad < 5u) {
+                print_message("%a + %a = %a or - = %a not correctly rounded\n", a, b, sum, dif);
+            }
+            ++bad;
+        }
+    }
+    assert_int_equal(bad, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -371,6 +417,7 @@ int main(void)
         cmocka_unit_test(test_identities),
         cmocka_unit_test(test_sqrt_correctly_rounded),
         cmocka_unit_test(test_div_mul_correctly_rounded),
+        cmocka_unit_test(test_add_sub_correctly_rounded),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
