@@ -14,10 +14,12 @@ depends on the C library's sin/cos/atan2 any more. The former class of `~<hex>` 
 class cannot come back unnoticed. A difference fails with the key, both values decoded
 and their distance in units in the last place.
 
-One exception, for the Cortex-M4F only (--board m4f): the KNOWN_M4F_1ULP gyro
-quaternions come out 1 ulp away there (with and without libm; the cause is in the
-software-double path and not found yet). Each may differ by at most 1 ulp, every other
-value must be bit-identical, and the list must stay empty for every other board.
+One exception, for the Cortex-M4F only (--board m4f): its software double subtracts
+wrongly in one case, 1 - x for x in [2^-33, 2^-32) (measured under QEMU 7.2 with libgcc's
+__aeabi_dsub of arm-none-eabi-gcc 12.2.1: 1 ulp off, not correctly rounded; see
+golden_softdouble.c). The KNOWN_M4F_1ULP keys (that probe, and the gyro quaternions whose
+q_exp series 1 - a^2/2 hits it) may differ by at most 1 ulp there; every other value must
+be bit-identical, and the list is empty for every other board.
 """
 import argparse
 import struct
@@ -26,11 +28,12 @@ import sys
 
 RUN_TIMEOUT_S = 100
 MAX_REPORTED = 25
-# Measured on the M4F (mps2-an386, newlib-nano, libgcc soft double) before and after lib
-# got its own elementary functions: the same 10 components, each 1 ulp. Bit-identical on
-# the host and the M7.
+# Measured on the M4F (mps2-an386, QEMU 7.2, libgcc soft double): the probe of the
+# faulty subtraction and the 10 gyro quaternion components it reaches, each 1 ulp.
+# Bit-identical on the host and the M7 (hardware double).
 KNOWN_M4F_1ULP = frozenset(
-    [f"gyro/rate2.201.{i}" for i in (0, 1, 3)]
+    ["softdouble/one_minus_2m33.0", "softdouble/one_minus_2m33.2"]
+    + [f"gyro/rate2.201.{i}" for i in (0, 1, 3)]
     + [f"gyro/window.q_row.2.{i}" for i in (0, 1, 3)]
     + [f"gyro/window.q_row.4.{i}" for i in (0, 1, 2, 3)])
 

@@ -4,9 +4,9 @@
 // below 1e-4 rad, where starcal_q_exp uses its series, so every value is built from
 // + - * / and sqrt only. Statuses, rates, sigmas and times are compared bit for bit.
 // Quaternions too. On the Cortex-M4F (software double) 3 of them (rate2.201,
-// window.q_row.2 and .4) come out 1 ulp away, with libm and with lib's own elementary
-// functions alike; the cause is not found yet (compare_golden.py KNOWN_M4F_1ULP lets
-// exactly these differ by 1 ulp there, and nothing on the host or the M7).
+// window.q_row.2 and .4) come out 1 ulp away: q_exp's series 1 - a^2/2 meets the M4F's
+// faulty 1 - x for x in [2^-33, 2^-32) (golden_softdouble.c; compare_golden.py
+// KNOWN_M4F_1ULP lets exactly these differ by 1 ulp there, nothing on the host or M7).
 #include "golden.h"
 #include "sc_test.h"
 #include "starcal_gyro.h"
