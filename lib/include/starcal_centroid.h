@@ -4,12 +4,15 @@
  *
  * Pipeline of starcal_centroid_run(), all in the caller-owned context:
  * 1. Background and noise per tile of `tile_px` x `tile_px` pixels from a subsample
- *    (every `sample_step_px`-th pixel of every `sample_step_px`-th row): median, then
- *    two rounds of 3-sigma clipping about it; the clipped mean is the background and the
- *    clipped standard deviation (corrected for the clipping) the noise.
+ *    (every `sample_step_px`-th pixel of every `sample_step_px`-th row): median and the
+ *    15.87 / 84.13 % percentiles (exact order statistics, from a one-ADU histogram of the
+ *    samples or by quickselect when they leave it), then one round of 3-sigma clipping
+ *    about the median; the clipped mean is the background and the clipped standard
+ *    deviation (corrected for the clipping) the noise.
  * 2. One pass over the rows: a pixel is "on" when it exceeds background + k·sigma of its
  *    tile (linearly interpolated between tile centres along v, integer compare per
- *    pixel, no division). Runs of on-pixels are joined into 8-connected regions with a
+ *    pixel, no division; stretches of off-pixels are skipped 16 at a time by a
+ *    word-parallel compare when the threshold is below half scale). Runs of on-pixels are joined into 8-connected regions with a
  *    union-find over a bounded label pool; each region accumulates integer moments and
  *    is finished as soon as a row does not continue it, so label memory is bounded by
  *    the regions crossing one row, not by the frame.
@@ -37,6 +40,10 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** @cond INTERNAL: nodes of the Gauss fit's erf table (x = 0, 1/32, ..., 6). */
+#define STARCAL_CENTROID_ERF_NODES 193
+/** @endcond */
 
 /** Sub-pixel method used for the reported position of a spot. */
 typedef enum starcal_centroid_method {
@@ -169,6 +176,14 @@ typedef struct starcal_centroid_result {
     float noise_median_adu;    /**< median of the tile noise sigmas [ADU] */
 } starcal_centroid_result_t;
 
+/** @cond INTERNAL: a bin count of the tile histogram (holds up to the tile samples). */
+#if STARCAL_CENTROID_MAX_TILE_SAMPLES > 65535
+typedef uint32_t starcal_centroid_hist_t;
+#else
+typedef uint16_t starcal_centroid_hist_t;
+#endif
+/** @endcond */
+
 /** @cond INTERNAL: region accumulator (integer moments of on-pixel weights). */
 typedef struct starcal_centroid_region {
     int64_t sw, swx, swy, swxx, swyy, swxy; /**< sums of w, w x, w y, w x^2, ... */
@@ -204,6 +219,7 @@ typedef struct starcal_centroid_ctx {
     float tile_bg[STARCAL_CENTROID_MAX_TILES];
     float tile_noise[STARCAL_CENTROID_MAX_TILES];
     uint16_t samples[STARCAL_CENTROID_MAX_TILE_SAMPLES];
+    starcal_centroid_hist_t hist[256]; /* one-ADU histogram of a tile's samples */
     int32_t row_thr[STARCAL_CENTROID_MAX_TILES];
     int32_t row_bg[STARCAL_CENTROID_MAX_TILES];
     float row_noise[STARCAL_CENTROID_MAX_TILES];
@@ -225,6 +241,8 @@ typedef struct starcal_centroid_ctx {
     double ax_ds[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     double ax_t[2][2 * STARCAL_CENTROID_MAX_FIT_HALF + 1];
     float wgt[(2 * STARCAL_CENTROID_MAX_FIT_HALF + 1) * (2 * STARCAL_CENTROID_MAX_FIT_HALF + 1)];
+    /* erf and h erf' at x = m h, h = 1/32, x in [0, 6] (Gauss fit; filled by _init) */
+    double erf_tab[2 * STARCAL_CENTROID_ERF_NODES];
     uint8_t have_result;
 } starcal_centroid_ctx_t;
 
