@@ -115,8 +115,8 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
     for (uint32_t m = 0u; m < STARCAL_CENTROID_ERF_NODES; ++m) {
         const double x = (double)m / (double)ERF_TAB_PER_UNIT;
         const size_t i2 = (size_t)m * 2u;
-        ctx->erf_tab[i2] = erf(x);
-        ctx->erf_tab[i2 + 1u] = 2.0 * INV_SQRT_PI * exp(-x * x) / (double)ERF_TAB_PER_UNIT;
+        ctx->erf_tab[i2] = starcal_erf(x);
+        ctx->erf_tab[i2 + 1u] = 2.0 * INV_SQRT_PI * starcal_exp(-x * x) / (double)ERF_TAB_PER_UNIT;
     }
     ctx->magic = CTX_MAGIC;
     return STARCAL_OK;
@@ -1109,14 +1109,14 @@ static void axis_terms(const double *tab, double c, double s, int32_t start, uin
     const uint32_t m0 = -t_first <= 0.0 ? 0u
                         : (-t_first >= (double)n ? n : (uint32_t)(-t_first + 0.5));
     const double t0 = t_first + (double)m0;
-    const double q = exp(-2.0 * a);
-    g[m0] = exp(-t0 * t0 * a);
-    double r = exp(-(2.0 * t0 + 1.0) * a);
+    const double q = starcal_exp(-2.0 * a);
+    g[m0] = starcal_exp(-t0 * t0 * a);
+    double r = starcal_exp(-(2.0 * t0 + 1.0) * a);
     for (uint32_t m = m0; m < n; ++m) {
         g[m + 1u] = g[m] * r;
         r *= q;
     }
-    r = exp(-(1.0 - 2.0 * t0) * a);
+    r = starcal_exp(-(1.0 - 2.0 * t0) * a);
     for (uint32_t m = m0; m > 0u; --m) {
         g[m - 1u] = g[m] * r;
         r *= q;
@@ -1336,11 +1336,11 @@ static int windowed_centroid(starcal_centroid_ctx_t *ctx, const window_t *wd, do
         const double inv2s2 = 1.0 / (2.0 * s * s);
         for (uint32_t i = 0u; i < wd->nx; ++i) {
             const double d = (double)(wd->xa + (int32_t)i) - x;
-            wx[i] = exp(-d * d * inv2s2);
+            wx[i] = starcal_exp(-d * d * inv2s2);
         }
         for (uint32_t j = 0u; j < wd->ny; ++j) {
             const double d = (double)(wd->ya + (int32_t)j) - y;
-            wy[j] = exp(-d * d * inv2s2);
+            wy[j] = starcal_exp(-d * d * inv2s2);
         }
         double sw = 0.0, sx = 0.0, sy = 0.0, sr = 0.0;
         for (uint32_t j = 0u; j < wd->ny; ++j) {
@@ -1604,7 +1604,7 @@ static double fit_start_sigma(const starcal_centroid_ctx_t *ctx, const window_t 
         !(c0 > xm && c0 > xp && c0 > ym && c0 > yp)) {
         return 1.0;
     }
-    const double kx = log(c0 * c0 / (xm * xp)), ky = log(c0 * c0 / (ym * yp));
+    const double kx = starcal_log(c0 * c0 / (xm * xp)), ky = starcal_log(c0 * c0 / (ym * yp));
     double s2 = 0.5 * (1.0 / kx + 1.0 / ky) - 1.0 / 12.0;
     if (s2 < 0.09) {
         s2 = 0.09;

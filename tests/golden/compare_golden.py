@@ -2,16 +2,24 @@
 """Run the golden program and compare (or write) its bit-exact output.
 
   compare_golden.py --write OUT -- <command...>      run, check the format, write OUT
-  compare_golden.py --expected FILE -- <command...>  run, fail on any line that differs
+  compare_golden.py --expected FILE [--board m4f] -- <command...>
+                                                     run, fail on any line that differs
 
 The command is the host golden_host or the QEMU command line of fw_golden. Output lines
 between "GOLDEN BEGIN" and "GOLDEN END <n>" are `<battery>/<key> <value>`, value being the
-16 hex digits of a double's IEEE-754 bits, i<decimal> for integers, or ~<16 hex digits>
-for a result that went through a libm transcendental (sin, cos, atan2): glibc and newlib
-implement those differently, so they may differ by TOL_LIBM_ABS (all such golden values
-are of order 1: quaternion components, angles up to pi, rotation matrix elements).
-Every other difference fails, with the key, both values decoded and their distance in
-units in the last place.
+16 hex digits of a double's IEEE-754 bits or i<decimal> for integers. Every value must
+be bit-identical: lib uses its own elementary functions (lib/src/elem.c), so nothing
+depends on the C library's sin/cos/atan2 any more. The former class of `~<hex>` values
+(libm results compared to 4e-15) is gone; a `~` value is refused as malformed, so the
+class cannot come back unnoticed. A difference fails with the key, both values decoded
+and their distance in units in the last place.
+
+One exception, for the Cortex-M4F only (--board m4f): its software double subtracts
+wrongly in one case, 1 - x for x in [2^-33, 2^-32) (measured under QEMU 7.2 with libgcc's
+__aeabi_dsub of arm-none-eabi-gcc 12.2.1: 1 ulp off, not correctly rounded; see
+golden_softdouble.c). The KNOWN_M4F_1ULP keys (that probe, and the gyro quaternions whose
+q_exp series 1 - a^2/2 hits it) may differ by at most 1 ulp there; every other value must
+be bit-identical, and the list is empty for every other board.
 """
 import argparse
 import struct
@@ -19,10 +27,15 @@ import subprocess
 import sys
 
 RUN_TIMEOUT_S = 100
-# libm results: glibc vs newlib-nano give at most a few ulp on the inputs, amplified by at
-# most ~10x through exp(log()) in slerp; 4e-15 is 18 ulp of 1.0 (observed: 4.4e-16).
-TOL_LIBM_ABS = 4e-15
 MAX_REPORTED = 25
+# Measured on the M4F (mps2-an386, QEMU 7.2, libgcc soft double): the probe of the
+# faulty subtraction and the 10 gyro quaternion components it reaches, each 1 ulp.
+# Bit-identical on the host and the M7 (hardware double).
+KNOWN_M4F_1ULP = frozenset(
+    ["softdouble/one_minus_2m33.0", "softdouble/one_minus_2m33.2"]
+    + [f"gyro/rate2.201.{i}" for i in (0, 1, 3)]
+    + [f"gyro/window.q_row.2.{i}" for i in (0, 1, 3)]
+    + [f"gyro/window.q_row.4.{i}" for i in (0, 1, 2, 3)])
 
 
 def extract(text, origin):
@@ -41,21 +54,23 @@ def extract(text, origin):
                 sys.exit(f"golden: {origin} has no lines")
             return body
         parts = line.split(" ")
-        if len(parts) != 2:
+        if len(parts) != 2 or not valid_value(parts[1]):
             sys.exit(f"golden: malformed line in {origin}: {line!r}")
         body.append((parts[0], parts[1]))
     sys.exit(f"golden: no 'GOLDEN END' line in {origin} (the program stopped early?)")
 
 
-def to_float(value):
-    bits = int(value.lstrip("~"), 16)
-    return struct.unpack("<d", struct.pack("<Q", bits))[0]
+def valid_value(value):
+    """i<decimal> or exactly 16 lower-case hex digits (no `~` tolerance class)."""
+    if value.startswith("i"):
+        return value[1:].lstrip("-").isdigit()
+    return len(value) == 16 and all(c in "0123456789abcdef" for c in value)
 
 
 def decode(value):
     if value.startswith("i"):
         return value
-    bits = int(value.lstrip("~"), 16)
+    bits = int(value, 16)
     return repr(struct.unpack("<d", struct.pack("<Q", bits))[0])
 
 
@@ -64,7 +79,7 @@ def ulps(a, b):
         return "-"
 
     def ordered(h):
-        u = int(h.lstrip("~"), 16)
+        u = int(h, 16)
         return (1 << 63) - u if u >> 63 else u + (1 << 63)
 
     return str(abs(ordered(a) - ordered(b)))
@@ -75,6 +90,7 @@ def main():
     mode = ap.add_mutually_exclusive_group(required=True)
     mode.add_argument("--write", metavar="OUT")
     mode.add_argument("--expected", metavar="FILE")
+    ap.add_argument("--board", default="", help="m4f: allow KNOWN_M4F_1ULP (1 ulp each)")
     ap.add_argument("command", nargs="+")
     args = ap.parse_args()
 
@@ -114,34 +130,27 @@ def main():
               f"missing {missing}, extra {extra}; rebuild the host golden output from the "
               "same sources")
         return 1
+    allowed = KNOWN_M4F_1ULP if args.board == "m4f" else frozenset()
     bad = []
-    n_libm = 0
-    n_libm_exact = 0
-    libm_max_diff = 0.0
-    libm_max_ulp = 0
+    n_known = 0
     for (key, w), (_, g) in zip(want, got):
-        if w.startswith("~") and g.startswith("~"):
-            n_libm += 1
-            if w == g:
-                n_libm_exact += 1
-                continue
-            diff = abs(to_float(w) - to_float(g))
-            if not diff <= TOL_LIBM_ABS:
-                bad.append((key, w, g))
-                continue
-            libm_max_diff = max(libm_max_diff, diff)
-            libm_max_ulp = max(libm_max_ulp, int(ulps(w, g)))
-        elif w != g:
-            bad.append((key, w, g))
+        if w == g:
+            continue
+        if key in allowed and not w.startswith("i") and int(ulps(w, g)) <= 1:
+            n_known += 1
+            continue
+        bad.append((key, w, g))
     for key, w, g in bad[:MAX_REPORTED]:
         print(f"DIFF {key}: expected {w} ({decode(w)}) got {g} ({decode(g)}), "
               f"{ulps(w, g)} ulp")
     if bad:
         print(f"golden: {len(bad)} of {len(want)} values differ")
         return 1
-    print(f"golden: {len(want) - n_libm} values bit-identical to {args.expected}; "
-          f"{n_libm} libm-dependent values: {n_libm_exact} bit-identical, the others within "
-          f"{libm_max_diff:.3g} (max {libm_max_ulp} ulp, tolerance {TOL_LIBM_ABS:g})")
+    if n_known:
+        print(f"golden: {len(want) - n_known} of {len(want)} values bit-identical to "
+              f"{args.expected}; {n_known} known M4F values (KNOWN_M4F_1ULP) 1 ulp away")
+    else:
+        print(f"golden: all {len(want)} values bit-identical to {args.expected}")
     return 0
 
 

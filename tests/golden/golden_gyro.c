@@ -3,10 +3,10 @@
 // the window's re-referenced attitudes and row attitudes. The per-step rotations stay
 // below 1e-4 rad, where starcal_q_exp uses its series, so every value is built from
 // + - * / and sqrt only. Statuses, rates, sigmas and times are compared bit for bit.
-// Quaternions are emitted with the _libm variant: on the Cortex-M7 they are all
-// bit-identical too (the comparison counts them), but on the Cortex-M4F (software double)
-// 3 of the ~100 quaternions below (rate2.201, window.q_row.2 and .4) came out 1 ulp
-// away; the cause is not found yet.
+// Quaternions too. On the Cortex-M4F (software double) 3 of them (rate2.201,
+// window.q_row.2 and .4) come out 1 ulp away: q_exp's series 1 - a^2/2 meets the M4F's
+// faulty 1 - x for x in [2^-33, 2^-32) (golden_softdouble.c; compare_golden.py
+// KNOWN_M4F_1ULP lets exactly these differ by 1 ulp there, nothing on the host or M7).
 #include "golden.h"
 #include "sc_test.h"
 #include "starcal_gyro.h"
@@ -70,15 +70,15 @@ static void run_gyro(starcal_gyro_input_t input, uint32_t stencil, const char *n
         const starcal_status_t st = starcal_gyro_attitude_at(&g_gyro, t_q[i], dt_q[i], q, w);
         sc_golden_i64(sc_golden_key(key, name, 100u + i), st);
         if (st == STARCAL_OK) {
-            sc_golden_f64s_libm(sc_golden_key(key, name, 200u + i), q, 4u);
+            sc_golden_f64s(sc_golden_key(key, name, 200u + i), q, 4u);
             sc_golden_f64s(sc_golden_key(key, name, 300u + i), w, 3u);
         }
     }
     starcal_gyro_prediction_t p;
     sc_golden_i64(sc_golden_key(key, name, 400u),
                   starcal_gyro_predict(&g_gyro, 990000, 1195000, &p));
-    sc_golden_f64s_libm(sc_golden_key(key, name, 401u), p.q_g_gref, 4u);
-    sc_golden_f64s_libm(sc_golden_key(key, name, 402u), p.q_to_from, 4u);
+    sc_golden_f64s(sc_golden_key(key, name, 401u), p.q_g_gref, 4u);
+    sc_golden_f64s(sc_golden_key(key, name, 402u), p.q_to_from, 4u);
     sc_golden_f64(sc_golden_key(key, name, 403u), p.sigma_rad);
     sc_golden_f64(sc_golden_key(key, name, 404u), p.extrapolated_s);
 }
@@ -115,11 +115,11 @@ static void run_window(void)
         double q_row[4];
         sc_golden_i64(sc_golden_key(key, "window.frame_status", f),
                       starcal_window_frame(&g_win, f, &fr));
-        sc_golden_f64s_libm(sc_golden_key(key, "window.q", f), fr.q_gk_g0, 4u);
+        sc_golden_f64s(sc_golden_key(key, "window.q", f), fr.q_gk_g0, 4u);
         sc_golden_f64s(sc_golden_key(key, "window.w", f), fr.w_g_rad_s, 3u);
         sc_golden_i64(sc_golden_key(key, "window.row_status", f),
                       starcal_window_row_attitude(&g_win, f, 900.5, q_row, NULL));
-        sc_golden_f64s_libm(sc_golden_key(key, "window.q_row", f), q_row, 4u);
+        sc_golden_f64s(sc_golden_key(key, "window.q_row", f), q_row, 4u);
     }
     sc_golden_i64("window.duration_us", (long)starcal_window_duration_us(&g_win));
 }
