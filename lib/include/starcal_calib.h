@@ -322,7 +322,9 @@ typedef struct starcal_calib {
     double prep_x[STARCAL_MAX_LM_PARAMS]; /* parameters the model cache was built for */
     uint32_t prep_gen;
     double prep_store[192];       /* model terms at prep_x (private layout) */
-    double fcache_store[64];      /* frame-level model terms (private layout) */
+    double fcache_store[96];      /* frame-level model terms (private layout) */
+    double chain_m[STARCAL_LM_FACT_CHAIN * STARCAL_MAX_LM_PARAMS]; /* frame chain in LM columns */
+    uint32_t chain_stamp;         /* frame-cache stamp chain_m was built for */
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;
     starcal_lm_t lm;

@@ -88,13 +88,41 @@ typedef struct starcal_lm_param {
     uint8_t fixed;      /**< 1: held at x0 */
 } starcal_lm_param_t;
 
-/** One residual block filled by the callback. Rows beyond `rows` are ignored. */
+/** Rows of a block given in factored form. */
+#define STARCAL_LM_FACT_ROWS 2
+/** Direct columns of a factored block. */
+#define STARCAL_LM_FACT_DIRECT 8
+/** Rows of the chain matrix shared by a run of factored blocks. */
+#define STARCAL_LM_FACT_CHAIN 3
+
+/**
+ * One residual block filled by the callback. Rows beyond `rows` are ignored.
+ *
+ * Dense form (`factored` 0, the default the solver sets before each call): the Jacobian
+ * rows are `j`. Factored form (`factored` 1, only with `rows` <= STARCAL_LM_FACT_ROWS):
+ * row r of the Jacobian is
+ *   dr_r/dx = sum_a jd[r][a] e_{jd_col[a]} + sum_v jv[r][v] M[v][.],
+ * where M (nv x n_params, row stride STARCAL_LM_NMAX, at `chain_m`) is shared by a run
+ * of consecutive blocks with the same `chain` id, `nd` and `jd_col` (e.g. all star images
+ * of a frame share the frame's rotation chain). The solver reads M when a run starts,
+ * accumulates the small per-run sums w jdᵀjd, w jdᵀjv, w jvᵀjv, w jdᵀr, w jvᵀr and adds
+ * Eᵀ(.)E, Eᵀ(.)M and Mᵀ(.)M to the normal equations once per run. With local parameters
+ * (n_local > 0) a factored block is expanded to the dense form first.
+ */
 typedef struct starcal_lm_block {
     uint32_t rows;   /**< 0..STARCAL_LM_MAX_BLOCK_ROWS; 0 = block unusable (skipped) */
     uint32_t group;  /**< group id of the local parameters (consecutive blocks) */
     double r[STARCAL_LM_MAX_BLOCK_ROWS];                       /**< residuals (whitened) */
-    double j[STARCAL_LM_MAX_BLOCK_ROWS][STARCAL_LM_NMAX];      /**< dr/dx */
+    double j[STARCAL_LM_MAX_BLOCK_ROWS][STARCAL_LM_NMAX];      /**< dr/dx (dense form) */
     double jl[STARCAL_LM_MAX_BLOCK_ROWS][STARCAL_LM_MAX_LOCAL]; /**< dr/d(local) */
+    uint32_t factored; /**< 0: dense `j`; 1: factored form below */
+    uint32_t nd;       /**< direct columns, 0..STARCAL_LM_FACT_DIRECT */
+    uint32_t nv;       /**< chain rows, 0..STARCAL_LM_FACT_CHAIN */
+    uint32_t chain;    /**< chain id (consecutive blocks with one id share M) */
+    uint32_t jd_col[STARCAL_LM_FACT_DIRECT];                   /**< parameter index of each direct column */
+    double jd[STARCAL_LM_FACT_ROWS][STARCAL_LM_FACT_DIRECT];   /**< direct part */
+    double jv[STARCAL_LM_FACT_ROWS][STARCAL_LM_FACT_CHAIN];    /**< chain part (rows x nv) */
+    const double *chain_m; /**< M, nv rows of stride STARCAL_LM_NMAX; read when a run starts */
 } starcal_lm_block_t;
 
 /**
@@ -173,6 +201,17 @@ typedef struct starcal_lm {
     double grp_g[STARCAL_LM_NMAX];
     double grp_cost, grp_wr2, grp_r2;
     uint32_t grp_rows, grp_blocks;
+    /* open run of factored blocks sharing one chain matrix */
+    int ch_open;
+    uint32_t ch_id, ch_nd, ch_nv;
+    uint32_t ch_col[STARCAL_LM_FACT_DIRECT];
+    double ch_m[STARCAL_LM_FACT_CHAIN * STARCAL_LM_NMAX];
+    double ch_t[STARCAL_LM_FACT_CHAIN * STARCAL_LM_NMAX];
+    double ch_dd[STARCAL_LM_FACT_DIRECT * STARCAL_LM_FACT_DIRECT];
+    double ch_dv[STARCAL_LM_FACT_DIRECT * STARCAL_LM_FACT_CHAIN];
+    double ch_vv[STARCAL_LM_FACT_CHAIN * STARCAL_LM_FACT_CHAIN];
+    double ch_gd[STARCAL_LM_FACT_DIRECT];
+    double ch_gv[STARCAL_LM_FACT_CHAIN];
     double acc_r2;
     double r2_at_x;
     double wr2_at_x;
@@ -217,7 +256,8 @@ STARCAL_WUR starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_
  *         stop reason may still say max_iterations/diverged/failed), STARCAL_ERR_NULL,
  *         STARCAL_ERR_RANGE (max_blocks 0), STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE
  *         (already finished), or the callback's negative status (solve then finished with
- *         stop = FAILED).
+ *         stop = FAILED); a malformed factored block (rows, nd, nv or a direct column out
+ *         of range, chain_m NULL) ends the solve the same way with STARCAL_ERR_RANGE.
  */
 STARCAL_WUR starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval,
                                             void *user, uint32_t max_blocks);
@@ -234,6 +274,17 @@ STARCAL_WUR starcal_status_t starcal_lm_solve(starcal_lm_t *lm, starcal_lm_eval_
  * @return pointer valid until the next init, or NULL if lm is NULL/not finished.
  */
 const starcal_lm_result_t *starcal_lm_result(const starcal_lm_t *lm);
+
+/**
+ * @brief Expand a factored block (see starcal_lm_block_t) to the dense form in place:
+ * j[r][.] = E jd[r] + jv[r] M over the first n_params columns; `factored` becomes 0.
+ * A dense block is left unchanged.
+ * @param b block, non-NULL.
+ * @param n_params 1..STARCAL_LM_NMAX (columns to fill).
+ * @return STARCAL_OK, STARCAL_ERR_NULL (b NULL, or chain_m NULL with nv > 0),
+ *         STARCAL_ERR_RANGE (n_params, rows, nd, nv or a direct column out of range).
+ */
+STARCAL_WUR starcal_status_t starcal_lm_block_densify(starcal_lm_block_t *b, uint32_t n_params);
 
 /** @return 1 if block b was rejected as a gross outlier in a finished/running solve. */
 int starcal_lm_block_rejected(const starcal_lm_t *lm, uint32_t b);

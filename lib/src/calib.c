@@ -13,6 +13,7 @@
 
 // Strict C11 does not convert double (*)[3] to const double (*)[3] implicitly.
 #define CM3(m) ((const double(*)[3])(m))
+#define CM27(m) ((const double(*)[7])(m))
 
 #define CALIB_MAGIC 0x43414C31u /* "CAL1" */
 #define BLOB_MAGIC 0x4C414353u  /* "SCAL" little-endian */
@@ -308,24 +309,123 @@ static void prepare(const starcal_calib_t *c, const double *x, prep_t *p)
     p->dt = p->sl[STARCAL_CALIB_SLOT_TIME];
 }
 
-// Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
-// wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
+// Project s (sensor frame) and whiten against star image o (shared by every pixel-residual
+// model): r = (uv - uv_o) / σ_c, jp = ∂r/∂(cx, cy, f, q1, q2, p1, p2), jsw = ∂r/∂s (both
+// whitened, skipped when NULL). Returns 0, or 1 when s is not imaged (block unusable).
+static int obs_residual(const starcal_calib_t *c, const starcal_camera_t *cam,
+                        const starcal_calib_obs_t *o, const double s[3], double r[2],
+                        double jp[2][7], double jsw[2][3])
+{
+    double uv[2];
+    if (starcal_camera_project(cam, s, uv, jp, jsw) != STARCAL_OK) {
+        return 1;
+    }
+    const double isig = 1.0 / c->cfg.centroid_sigma_px;
+    r[0] = (uv[0] - (double)o->u_px) * isig;
+    r[1] = (uv[1] - (double)o->v_px) * isig;
+    for (int a = 0; a < 2; ++a) {
+        for (int q = 0; jp != NULL && q < 7; ++q) {
+            jp[a][q] *= isig;
+        }
+        for (int q = 0; jsw != NULL && q < 3; ++q) {
+            jsw[a][q] *= isig;
+        }
+    }
+    return 0;
+}
+
+// jslot (2 x NSLOTS) = the intrinsic columns jp, every other slot 0.
+static void jslot_intrinsics(const double jp[2][7], double jslot[2][STARCAL_CALIB_NSLOTS])
+{
+    for (int a = 0; a < 2; ++a) {
+        for (uint32_t q = 0; q < STARCAL_CALIB_NSLOTS; ++q) {
+            jslot[a][q] = (q < 7u) ? jp[a][q] : 0.0;
+        }
+    }
+}
+
+// Columns of the chain matrix B (chain_t.b).
+enum { CH_ATT = 0, CH_MOUNT = 3, CH_BIAS = 6, CH_TIME = 9, CH_COLS = 10 };
+
+// Rotation chain of one frame (of one star image when a rolling-shutter row time makes the
+// shutter rotation R star-dependent): s = C u with
+//   C = C_SG R ΔC exp([e x]) C_SGᵀ C_{S_r I},   R = exp(-[ω x] τ),
+// and every rotation parameter ξ enters as ∂s/∂ξ = -[s x] B_ξ. With P = C_SG R ΔC exp(e)
+// C_SGᵀ = C_{S_k S_r} and M = C_SG R ΔC, the left perturbations of CONVENTIONS §2 and the
+// identity Q [z x] = [(Q z) x] Q for a rotation Q give
+//   reference attitude  ∂s/∂a  = P (-[z x]) J_l(a)            = -[s x] P J_l(a),
+//   mounting            ∂s/∂m  = (-[s x] + P [z x]) J_l(m)    = -[s x] (I - P) J_l(m),
+//   gyro error e (G_r)  ∂s/∂e  = M (-[w' x])                  = -[s x] M,
+//   bias                ∂s/∂b  = ∂s/∂e J_l(e) A               = -[s x] M J_l(e) A,
+//   time offset         ∂s/∂dt = C_SG (ω x R y)               = -[s x] C_SG ω,
+// (z = C_{S_r I} u, w' = exp(e) C_SGᵀ z, y = ΔC w'), so per star image only s = C u and
+// the 2x3 product ∂r/∂s (-[s x]) remain (Barfoot 2017 eq. 7.86 for J_l).
+typedef struct {
+    double ck[3][3];           // C
+    double mm[3][3];           // M
+    double b[3][CH_COLS];      // B: attitude (3), mounting (3), bias (3), time offset (1)
+} chain_t;
+
+// Frame-level part of the ACFCM model (everything that does not depend on the star).
 typedef struct {
     uint32_t k;        // frame
     uint32_t gen;      // prep generation it was computed for (0 = invalid)
+    uint32_t per_frame; // 1: ch is the frame's chain (no row time: τ = -dt for all stars)
+    uint32_t stamp;    // changes whenever the terms are recomputed
     double dc[3][3];   // ΔC = C_{G_k G_r}
-    double arel[3][3]; // A = C_{G_r G_0} (A_k - A_r)
-    double ev[3];      // e = A b
+    double ev[3];      // e = A b (+ δ_k), A = C_{G_r G_0} (A_k - A_r)
     double ee[3][3];   // exp([e x])
     double jla[3][3];  // J_l(e) A
-    double mm[3][3];   // C_SG ΔC            (valid when the frame has no time shift)
-    double pp[3][3];   // C_SG ΔC exp(e) C_SGᵀ = C_{S_k S_r}
+    chain_t ch;        // valid when per_frame
 } fcache_t;
 
 _Static_assert(sizeof(prep_t) <= sizeof(((starcal_calib_t *)0)->prep_store), "prep_store too small");
 _Static_assert(sizeof(fcache_t) <= sizeof(((starcal_calib_t *)0)->fcache_store), "fcache too small");
 
-// Frame-level part of the ACFCM model (everything that does not depend on the star).
+// The chain of frame f->k (segment seg) at shutter time offset tau [s] (see chain_t).
+static void chain_build(const starcal_calib_t *c, const prep_t *p, const fcache_t *f,
+                        uint32_t seg, double tau, chain_t *ch)
+{
+    const double *wk = c->w_k[f->k];
+    double rr[3][3];
+    if (tau != 0.0) {
+        const double rv[3] = {-wk[0] * tau, -wk[1] * tau, -wk[2] * tau};
+        m3_exp(rv, rr);
+    } else {
+        starcal_m3_identity(rr);
+    }
+    double m1[3][3];
+    double t[3][3];
+    double pp[3][3];
+    starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
+    starcal_m3_mul(CM3(m1), CM3(f->dc), ch->mm);
+    starcal_m3_mul(CM3(ch->mm), CM3(f->ee), t);
+    starcal_m3_mult(CM3(t), CM3(p->c_sg), pp);
+    starcal_m3_mul(CM3(pp), CM3(p->c_sri[seg]), ch->ck);
+    double ba[3][3];
+    double ip[3][3];
+    double bm[3][3];
+    double bb[3][3];
+    starcal_m3_mul(CM3(pp), CM3(p->jl_a[seg]), ba);
+    for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+            ip[a][b] = (a == b ? 1.0 : 0.0) - pp[a][b];
+        }
+    }
+    starcal_m3_mul(CM3(ip), CM3(p->jl_m), bm);
+    starcal_m3_mul(CM3(ch->mm), CM3(f->jla), bb);
+    double bt[3];
+    starcal_m3_mulv(CM3(p->c_sg), wk, bt);
+    for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+            ch->b[a][CH_ATT + b] = ba[a][b];
+            ch->b[a][CH_MOUNT + b] = bm[a][b];
+            ch->b[a][CH_BIAS + b] = bb[a][b];
+        }
+        ch->b[a][CH_TIME] = bt[a];
+    }
+}
+
 static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, fcache_t *f)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
@@ -341,8 +441,9 @@ static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, f
             ad[a][b] = c->a_k[k][a][b] - c->a_k[ref][a][b];
         }
     }
-    starcal_m3_mul(CM3(cr), CM3(ad), f->arel);
-    starcal_m3_mulv(CM3(f->arel), p->bias, f->ev);
+    double arel[3][3];
+    starcal_m3_mul(CM3(cr), CM3(ad), arel);
+    starcal_m3_mulv(CM3(arel), p->bias, f->ev);
     if (c->cfg.gyro_map) {
         // Gyro-noise-aware mode: per-frame correction δ_k in G_r (starcal_acfn.h).
         const double *d = (c->map_d != NULL) ? c->map_d : starcal_acfn_delta(&c->acfn, k);
@@ -355,24 +456,26 @@ static void acfcm_frame(const starcal_calib_t *c, const prep_t *p, uint32_t k, f
     m3_exp(f->ev, f->ee);
     double jle[3][3];
     so3_jl(f->ev, jle);
-    starcal_m3_mul(CM3(jle), CM3(f->arel), f->jla);
-    double t[3][3];
-    starcal_m3_mul(CM3(p->c_sg), CM3(f->dc), f->mm);
-    starcal_m3_mul(CM3(f->mm), CM3(f->ee), t);
-    starcal_m3_mult(CM3(t), CM3(p->c_sg), f->pp);
+    starcal_m3_mul(CM3(jle), CM3(arel), f->jla);
     f->k = k;
+    ++f->stamp;
+    f->per_frame = (c->cfg.row_time_s == 0.0) ? 1u : 0u;
+    if (f->per_frame) {
+        chain_build(c, p, f, fr->segment, -p->dt, &f->ch);
+    }
 }
 
-// Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
-// wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i.
-// `fc` caches the frame-level terms (recomputed when its frame or generation differs).
-static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t gen,
-                                  fcache_t *fc, uint32_t i, double r[2],
-                                  double jslot[2][STARCAL_CALIB_NSLOTS], double je[2][3])
+// ACFCM star image i: whitened residual r, intrinsic Jacobian jp (2x7, whitened) and
+// jv = ∂r/∂s (-[s x]) (2x3, whitened), with *ch the chain whose B maps the rotation
+// parameters (see chain_t). jp/jv NULL: residual only. `fc` caches the frame-level terms
+// (recomputed when its frame or generation differs); `local` holds a star's own chain
+// when a row time is set. Returns STARCAL_OK, 1 (not imaged) or a star_dir status.
+static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, uint32_t gen,
+                                   fcache_t *fc, uint32_t i, double r[2], double jp[2][7],
+                                   double jv[2][3], chain_t *local, const chain_t **ch)
 {
     const starcal_calib_obs_t *o = &c->data.obs[i];
     const uint32_t k = o->frame;
-    const uint32_t seg = c->data.frames[k].segment;
     double u[3];
     const starcal_status_t st = star_dir(c, o->star, u);
     if (st != STARCAL_OK) {
@@ -382,120 +485,69 @@ static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uin
         acfcm_frame(c, p, k, fc);
         fc->gen = gen;
     }
-    double(*dc)[3] = fc->dc;
-    double(*ee)[3] = fc->ee;
-    // z = C_{S_r I} u, w = C_SGᵀ z, w' = exp(e) w, y = ΔC w' (G_k), s = C_SG R y.
-    double z[3];
-    double w[3];
-    double wp[3];
-    double y[3];
-    starcal_m3_mulv(CM3(p->c_sri[seg]), u, z);
-    starcal_m3_tmulv(CM3(p->c_sg), z, w);
-    starcal_m3_mulv(CM3(ee), w, wp);
-    starcal_m3_mulv(CM3(dc), wp, y);
-    const double vc = 0.5 * ((double)c->init_model.camera.height_px - 1.0);
-    const double tau = ((double)o->v_px - vc) * c->cfg.row_time_s - p->dt;
-    double rr[3][3];
-    double ry[3];
-    if (tau != 0.0) {
-        const double rv[3] = {-c->w_k[k][0] * tau, -c->w_k[k][1] * tau, -c->w_k[k][2] * tau};
-        m3_exp(rv, rr);
-    } else {
-        starcal_m3_identity(rr);
+    const chain_t *cp = &fc->ch;
+    if (!fc->per_frame) {
+        const double vc = 0.5 * ((double)c->init_model.camera.height_px - 1.0);
+        const double tau = ((double)o->v_px - vc) * c->cfg.row_time_s - p->dt;
+        chain_build(c, p, fc, c->data.frames[k].segment, tau, local);
+        cp = local;
     }
-    starcal_m3_mulv(CM3(rr), y, ry);
+    *ch = cp;
     double s[3];
-    starcal_m3_mulv(CM3(p->c_sg), ry, s);
-    double uv[2];
+    starcal_m3_mulv(CM3(cp->ck), u, s);
+    double jsw[2][3];
+    if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
+        return 1;
+    }
+    if (jv != NULL) {
+        // jv = jsw (-[s x]): row a is s x jsw_a.
+        for (int a = 0; a < 2; ++a) {
+            starcal_v3_cross(s, jsw[a], jv[a]);
+        }
+    }
+    return STARCAL_OK;
+}
+
+// Residual [σ units], Jacobian rows over slots (jslot[2][NSLOTS]) and the derivative
+// wrt the gyro relative-attitude error e_k in G_r (je[2][3]) of ACFCM star image i
+// (the dense form of acfcm_star: jslot = [jp | jv B], je = jv M).
+static starcal_status_t acfcm_obs(const starcal_calib_t *c, const prep_t *p, uint32_t gen,
+                                  fcache_t *fc, uint32_t i, double r[2],
+                                  double jslot[2][STARCAL_CALIB_NSLOTS], double je[2][3])
+{
+    chain_t local;
+    const chain_t *ch = NULL;
     double jp[2][7];
-    double js[2][3];
-    const starcal_status_t pst = starcal_camera_project(&p->cam, s, uv, jp, js);
-    if (pst != STARCAL_OK) {
-        return 1; // not imaged at these parameters: block unusable
+    double jv[2][3];
+    const int want = (jslot != NULL || je != NULL);
+    const starcal_status_t st =
+        acfcm_star(c, p, gen, fc, i, r, want ? jp : NULL, want ? jv : NULL, &local, &ch);
+    if (st != STARCAL_OK || !want) {
+        return st;
     }
-    const double isig = 1.0 / c->cfg.centroid_sigma_px;
-    r[0] = (uv[0] - (double)o->u_px) * isig;
-    r[1] = (uv[1] - (double)o->v_px) * isig;
-    if (jslot == NULL) {
-        return STARCAL_OK;
+    const uint32_t seg = c->data.frames[c->data.obs[i].frame].segment;
+    if (jslot != NULL) {
+        jslot_intrinsics(CM27(jp), jslot);
     }
     for (int a = 0; a < 2; ++a) {
-        for (uint32_t q = 0; q < STARCAL_CALIB_NSLOTS; ++q) {
-            jslot[a][q] = 0.0;
+        double jb[CH_COLS];
+        for (int q = 0; q < CH_COLS; ++q) {
+            jb[q] = jv[a][0] * ch->b[0][q] + jv[a][1] * ch->b[1][q] + jv[a][2] * ch->b[2][q];
         }
-        for (int q = 0; q < 7; ++q) {
-            jslot[a][q] = jp[a][q] * isig;
+        if (jslot != NULL) {
+            for (uint32_t b = 0; b < 3; ++b) {
+                jslot[a][STARCAL_CALIB_SLOT_ATT + 3u * seg + b] = jb[CH_ATT + b];
+                jslot[a][STARCAL_CALIB_SLOT_MOUNT + b] = jb[CH_MOUNT + b];
+                jslot[a][STARCAL_CALIB_SLOT_BIAS + b] = jb[CH_BIAS + b];
+            }
+            jslot[a][STARCAL_CALIB_SLOT_TIME] = jb[CH_TIME];
         }
-    }
-    // M = C_SG R ΔC (maps G_r to S_k); P = M exp(e) C_SGᵀ = C_{S_k S_r}.
-    double mm_l[3][3];
-    double pp_l[3][3];
-    double(*mm)[3] = fc->mm;
-    double(*pp)[3] = fc->pp;
-    if (tau != 0.0) {
-        double m1[3][3];
-        double tmp[3][3];
-        starcal_m3_mul(CM3(p->c_sg), CM3(rr), m1);
-        starcal_m3_mul(CM3(m1), CM3(dc), mm_l);
-        starcal_m3_mul(CM3(mm_l), CM3(ee), tmp);
-        starcal_m3_mult(CM3(tmp), CM3(p->c_sg), pp_l);
-        mm = mm_l;
-        pp = pp_l;
-    }
-    // Reference attitude: ∂s/∂a = P (-[z x]) J_l(a).
-    double zk[3][3];
-    double dsa[3][3];
-    double t2[3][3];
-    starcal_m3_skew(z, zk);
-    starcal_m3_mul(CM3(pp), CM3(zk), t2);
-    starcal_m3_mul(CM3(t2), CM3(p->jl_a[c->data.frames[k].segment]), dsa);
-    double jsa[2][3];
-    m23_mul33(CM3(js), CM3(dsa), jsa);
-    for (int a = 0; a < 2; ++a) {
-        for (int b = 0; b < 3; ++b) {
-            jslot[a][STARCAL_CALIB_SLOT_ATT + 3u * seg + (uint32_t)b] = -jsa[a][b] * isig;
-        }
-    }
-    // Mounting: ∂s/∂m = (-[s x] + P [z x]) J_l(m).
-    double sk[3][3];
-    double dm[3][3];
-    double dmj[3][3];
-    starcal_m3_skew(s, sk);
-    for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) {
-            dm[a][b] = -sk[a][b] + t2[a][b];
-        }
-    }
-    starcal_m3_mul(CM3(dm), CM3(p->jl_m), dmj);
-    double jsm[2][3];
-    m23_mul33(CM3(js), CM3(dmj), jsm);
-    // Gyro error e in G_r: ∂s/∂e = M (-[w' x]) J_l(e) (J_l(e) = I for the noise term).
-    double wk[3][3];
-    double dse[3][3];
-    starcal_m3_skew(wp, wk);
-    starcal_m3_mul(CM3(mm), CM3(wk), dse);
-    double jse[2][3];
-    m23_mul33(CM3(js), CM3(dse), jse);
-    // Bias: ∂s/∂b = ∂s/∂e J_l(e) A.
-    double dsb[3][3];
-    starcal_m3_mul(CM3(dse), CM3(fc->jla), dsb);
-    double jsb[2][3];
-    m23_mul33(CM3(js), CM3(dsb), jsb);
-    // Time offset: ∂s/∂dt = C_SG (ω x R y).
-    double wry[3];
-    double dst[3];
-    starcal_v3_cross(c->w_k[k], ry, wry);
-    starcal_m3_mulv(CM3(p->c_sg), wry, dst);
-    for (int a = 0; a < 2; ++a) {
-        for (int b = 0; b < 3; ++b) {
-            jslot[a][STARCAL_CALIB_SLOT_MOUNT + b] = jsm[a][b] * isig;
-            jslot[a][STARCAL_CALIB_SLOT_BIAS + b] = -jsb[a][b] * isig;
-            if (je != NULL) {
-                je[a][b] = -jse[a][b] * isig;
+        if (je != NULL) {
+            for (int b = 0; b < 3; ++b) {
+                je[a][b] = jv[a][0] * ch->mm[0][b] + jv[a][1] * ch->mm[1][b] +
+                           jv[a][2] * ch->mm[2][b];
             }
         }
-        jslot[a][STARCAL_CALIB_SLOT_TIME] =
-            (js[a][0] * dst[0] + js[a][1] * dst[1] + js[a][2] * dst[2]) * isig;
     }
     return STARCAL_OK;
 }
@@ -527,16 +579,13 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     starcal_m3_mul(CM3(p->c_sg), CM3(ctl), cst);
     double s[3];
     starcal_m3_mulv(CM3(cst), ul, s);
-    double uv[2];
     double jp[2][7];
-    double js[2][3];
-    if (starcal_camera_project(&p->cam, s, uv, jp, js) != STARCAL_OK) {
+    double jsw[2][3];
+    const int want = (jslot != NULL);
+    if (obs_residual(c, &p->cam, o, s, r, want ? jp : NULL, want ? jsw : NULL) != 0) {
         return 1;
     }
-    const double isig = 1.0 / c->cfg.centroid_sigma_px;
-    r[0] = (uv[0] - (double)o->u_px) * isig;
-    r[1] = (uv[1] - (double)o->v_px) * isig;
-    if (jslot == NULL) {
+    if (!want) {
         return STARCAL_OK;
     }
     double sk[3][3];
@@ -549,23 +598,18 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     }
     starcal_m3_mul(CM3(sk), CM3(p->jl_m), dm);
     double jsm[2][3];
-    m23_mul33(CM3(js), CM3(dm), jsm);
+    m23_mul33(CM3(jsw), CM3(dm), jsm);
     double sb[3];
     double sg[3];
     starcal_m3_mulv(CM3(cst), dub, sb);
     starcal_m3_mulv(CM3(cst), dug, sg);
+    jslot_intrinsics(CM27(jp), jslot);
     for (int a = 0; a < 2; ++a) {
-        for (uint32_t q = 0; q < STARCAL_CALIB_NSLOTS; ++q) {
-            jslot[a][q] = 0.0;
-        }
-        for (int q = 0; q < 7; ++q) {
-            jslot[a][q] = jp[a][q] * isig;
-        }
         for (int b = 0; b < 3; ++b) {
-            jslot[a][STARCAL_CALIB_SLOT_MOUNT + b] = jsm[a][b] * isig;
+            jslot[a][STARCAL_CALIB_SLOT_MOUNT + b] = jsm[a][b];
         }
-        jslot[a][STARCAL_CALIB_SLOT_LAB_BETA] = starcal_v3_dot(js[a], sb) * isig;
-        jslot[a][STARCAL_CALIB_SLOT_LAB_GAMMA] = starcal_v3_dot(js[a], sg) * isig;
+        jslot[a][STARCAL_CALIB_SLOT_LAB_BETA] = starcal_v3_dot(jsw[a], sb);
+        jslot[a][STARCAL_CALIB_SLOT_LAB_GAMMA] = starcal_v3_dot(jsw[a], sg);
     }
     return STARCAL_OK;
 }
@@ -586,31 +630,23 @@ static starcal_status_t ba_obs(const starcal_calib_t *c, const prep_t *p, uint32
     starcal_q_to_m3(q_si, r3);
     double s[3];
     starcal_m3_mulv(CM3(r3), u, s);
-    double uv[2];
     double jp[2][7];
-    double js[2][3];
-    if (starcal_camera_project(&p->cam, s, uv, jp, js) != STARCAL_OK) {
+    double jsw[2][3];
+    const int want = (jslot != NULL);
+    if (obs_residual(c, &p->cam, o, s, r, want ? jp : NULL, want ? jsw : NULL) != 0) {
         return 1;
     }
-    const double isig = 1.0 / c->cfg.centroid_sigma_px;
-    r[0] = (uv[0] - (double)o->u_px) * isig;
-    r[1] = (uv[1] - (double)o->v_px) * isig;
-    if (jslot == NULL) {
+    if (!want) {
         return STARCAL_OK;
     }
     double sk[3][3];
     starcal_m3_skew(s, sk);
     double jss[2][3];
-    m23_mul33(CM3(js), CM3(sk), jss);
+    m23_mul33(CM3(jsw), CM3(sk), jss);
+    jslot_intrinsics(CM27(jp), jslot);
     for (int a = 0; a < 2; ++a) {
-        for (uint32_t q = 0; q < STARCAL_CALIB_NSLOTS; ++q) {
-            jslot[a][q] = 0.0;
-        }
-        for (int q = 0; q < 7; ++q) {
-            jslot[a][q] = jp[a][q] * isig;
-        }
         for (int b = 0; b < 3; ++b) {
-            jl[a][b] = -jss[a][b] * isig;
+            jl[a][b] = -jss[a][b];
         }
     }
     return STARCAL_OK;
@@ -815,6 +851,67 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
 
 /* ---- LM callback ------------------------------------------------------------------- */
 
+// ACFCM star image b as an LM block in factored form (starcal_lm_block_t): the free
+// intrinsics are the direct columns, jv the chain part, and the frame's B in LM columns
+// the chain matrix shared by the frame's star images. With a row time every star image
+// has its own chain: the block is expanded to the dense form.
+static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_t *fc,
+                                    uint32_t b, starcal_lm_block_t *out)
+{
+    chain_t local;
+    const chain_t *ch = NULL;
+    double r[2];
+    double jp[2][7];
+    double jv[2][3];
+    const starcal_status_t st = acfcm_star(c, p, c->prep_gen, fc, b, r, jp, jv, &local, &ch);
+    if (st != STARCAL_OK) {
+        return (st < 0) ? st : STARCAL_OK;
+    }
+    const uint32_t seg = c->data.frames[fc->k].segment;
+    if (!fc->per_frame || c->chain_stamp != fc->stamp) {
+        // B in LM columns: slot q of the attitude (this segment), mounting, bias, time.
+        for (uint32_t q = 0; q < c->n_lm; ++q) {
+            const uint32_t sl = c->lm_to_slot[q];
+            int col = -1;
+            if (sl >= STARCAL_CALIB_SLOT_ATT + 3u * seg && sl < STARCAL_CALIB_SLOT_ATT + 3u * seg + 3u) {
+                col = CH_ATT + (int)(sl - STARCAL_CALIB_SLOT_ATT - 3u * seg);
+            } else if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
+                col = CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
+            } else if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
+                col = CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
+            } else if (sl == STARCAL_CALIB_SLOT_TIME) {
+                col = CH_TIME;
+            }
+            for (uint32_t v = 0; v < 3; ++v) {
+                c->chain_m[v * STARCAL_LM_NMAX + q] = (col >= 0) ? ch->b[v][col] : 0.0;
+            }
+        }
+        c->chain_stamp = fc->per_frame ? fc->stamp : fc->stamp - 1u;
+    }
+    out->rows = 2;
+    out->factored = 1;
+    out->nv = 3;
+    out->chain = fc->k;
+    out->chain_m = c->chain_m;
+    uint32_t nd = 0;
+    for (uint32_t q = 0; q < 7; ++q) {
+        if (c->slot_to_lm[q] >= 0) {
+            out->jd_col[nd] = (uint32_t)c->slot_to_lm[q];
+            out->jd[0][nd] = jp[0][q];
+            out->jd[1][nd] = jp[1][q];
+            ++nd;
+        }
+    }
+    out->nd = nd;
+    for (int a = 0; a < 2; ++a) {
+        out->r[a] = r[a];
+        for (int v = 0; v < 3; ++v) {
+            out->jv[a][v] = jv[a][v];
+        }
+    }
+    return fc->per_frame ? STARCAL_OK : starcal_lm_block_densify(out, c->n_lm);
+}
+
 static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int want_j,
                                    starcal_lm_block_t *out)
 {
@@ -834,6 +931,9 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
     fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
     if (c->cfg.method == STARCAL_CALIB_IAICM) {
         return iaicm_frame(c, pp, b, want_j, out);
+    }
+    if (c->cfg.method == STARCAL_CALIB_ACFCM && want_j) {
+        return acfcm_block(c, pp, fc, b, out);
     }
     double r[2];
     double js[2][STARCAL_CALIB_NSLOTS];
@@ -1394,6 +1494,7 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     memset(bk, 0, sizeof bk);
     fcache_t fcl;
     fcl.gen = 0;
+    fcl.stamp = 0;
     uint32_t used = 0;
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
         if (obs_rejected(c, i)) {
@@ -2357,6 +2458,9 @@ starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b, const 
         st = (st > 0) ? STARCAL_OK : st;
     } else {
         st = calib_eval(c, b, x, want_j, out);
+        if (st == STARCAL_OK) {
+            st = starcal_lm_block_densify(out, c->n_lm);
+        }
     }
     c->last_frame = saved_frame;
     c->last_block = saved_block;

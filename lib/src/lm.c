@@ -118,6 +118,28 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     return STARCAL_OK;
 }
 
+// Indices of the free parameters into idx; returns their count.
+static uint32_t free_index(const starcal_lm_t *lm, uint32_t idx[STARCAL_LM_NMAX])
+{
+    uint32_t nf = 0;
+    for (uint32_t i = 0; i < lm->prob.n_params; ++i) {
+        if (!lm->prob.param[i].fixed) {
+            idx[nf++] = i;
+        }
+    }
+    return nf;
+}
+
+// Squared norm of a block's residual.
+static double block_sq(const starcal_lm_block_t *b)
+{
+    double t2 = 0.0;
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        t2 += b->r[r] * b->r[r];
+    }
+    return t2;
+}
+
 // Robust weight w and loss rho for a block with squared norm t2 (scale c, c > 0).
 static void robust(const starcal_lm_t *lm, double t2, uint32_t rows, double *w, double *rho)
 {
@@ -159,6 +181,7 @@ static void acc_reset(starcal_lm_t *lm)
     lm->acc_groups = 0;
     lm->acc_singular = 0;
     lm->grp_open = 0;
+    lm->ch_open = 0;
 }
 
 static void grp_reset(starcal_lm_t *lm, uint32_t id)
@@ -232,15 +255,192 @@ static void grp_close(starcal_lm_t *lm)
     ++lm->acc_groups;
 }
 
+// Add the open run of factored blocks to the upper triangle of the normal equations
+// (n_local == 0): with J_b = E jd_b + jv_b M over the run,
+//   sum_b w Jᵀ J = E Udd Eᵀ + E Udv M + (E Udv M)ᵀ + Mᵀ Uvv M,  sum_b w Jᵀ r = E gd + Mᵀ gv.
+// Each entry (i, k) of the full sum goes to H[i][k] when i <= k (acc_finish mirrors).
+static void chain_flush(starcal_lm_t *lm)
+{
+    if (!lm->ch_open) {
+        return;
+    }
+    lm->ch_open = 0;
+    const uint32_t n = lm->prob.n_params;
+    const uint32_t nd = lm->ch_nd;
+    const uint32_t nv = lm->ch_nv;
+    const double *m = lm->ch_m;
+    double *h = lm->acc_h;
+    for (uint32_t a = 0; a < nd; ++a) {
+        const uint32_t ia = lm->ch_col[a];
+        lm->acc_g[ia] += lm->ch_gd[a];
+        for (uint32_t b = 0; b < nd; ++b) {
+            const uint32_t ib = lm->ch_col[b];
+            if (ia <= ib) {
+                h[(size_t)ia * n + ib] += lm->ch_dd[a * STARCAL_LM_FACT_DIRECT + b];
+            }
+        }
+        for (uint32_t k = 0; k < n; ++k) {
+            double x = 0.0;
+            for (uint32_t v = 0; v < nv; ++v) {
+                x += lm->ch_dv[a * STARCAL_LM_FACT_CHAIN + v] * m[(size_t)v * STARCAL_LM_NMAX + k];
+            }
+            if (ia <= k) {
+                h[(size_t)ia * n + k] += x;
+            }
+            if (k <= ia) {
+                h[(size_t)k * n + ia] += x;
+            }
+        }
+    }
+    double *t = lm->ch_t; // Uvv M, nv x n (stride STARCAL_LM_NMAX)
+    for (uint32_t v = 0; v < nv; ++v) {
+        for (uint32_t k = 0; k < n; ++k) {
+            double x = 0.0;
+            for (uint32_t u = 0; u < nv; ++u) {
+                x += lm->ch_vv[v * STARCAL_LM_FACT_CHAIN + u] * m[(size_t)u * STARCAL_LM_NMAX + k];
+            }
+            t[(size_t)v * STARCAL_LM_NMAX + k] = x;
+        }
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+        double gi = 0.0;
+        for (uint32_t v = 0; v < nv; ++v) {
+            gi += m[(size_t)v * STARCAL_LM_NMAX + i] * lm->ch_gv[v];
+        }
+        lm->acc_g[i] += gi;
+        double *hrow = &h[(size_t)i * n];
+        for (uint32_t k = i; k < n; ++k) {
+            double x = 0.0;
+            for (uint32_t v = 0; v < nv; ++v) {
+                x += m[(size_t)v * STARCAL_LM_NMAX + i] * t[(size_t)v * STARCAL_LM_NMAX + k];
+            }
+            hrow[k] += x;
+        }
+    }
+}
+
+// Open a run for block b: copy its chain matrix with the fixed and non-finite columns
+// zeroed (they never enter H or g) and clear the run's sums.
+static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
+{
+    const uint32_t n = lm->prob.n_params;
+    lm->ch_open = 1;
+    lm->ch_id = b->chain;
+    lm->ch_nd = b->nd;
+    lm->ch_nv = b->nv;
+    memcpy(lm->ch_col, b->jd_col, sizeof(uint32_t) * b->nd);
+    for (uint32_t v = 0; v < b->nv; ++v) {
+        for (uint32_t k = 0; k < n; ++k) {
+            const double x = b->chain_m[(size_t)v * STARCAL_LM_NMAX + k];
+            lm->ch_m[v * STARCAL_LM_NMAX + k] =
+                (lm->prob.param[k].fixed || !is_finite(x)) ? 0.0 : x;
+        }
+    }
+    memset(lm->ch_dd, 0, sizeof lm->ch_dd);
+    memset(lm->ch_dv, 0, sizeof lm->ch_dv);
+    memset(lm->ch_vv, 0, sizeof lm->ch_vv);
+    memset(lm->ch_gd, 0, sizeof lm->ch_gd);
+    memset(lm->ch_gv, 0, sizeof lm->ch_gv);
+}
+
+// Fold a factored block with weight w into the open run (a new run when its chain id or
+// direct columns differ from the open one's).
+static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
+{
+    int same = (lm->ch_open && lm->ch_id == b->chain && lm->ch_nd == b->nd &&
+                lm->ch_nv == b->nv) ? 1 : 0;
+    for (uint32_t a = 0; same && a < b->nd; ++a) {
+        same = (lm->ch_col[a] == b->jd_col[a]) ? 1 : 0;
+    }
+    if (!same) {
+        chain_flush(lm);
+        chain_open(lm, b);
+    }
+    const uint32_t nd = b->nd;
+    const uint32_t nv = b->nv;
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        const double *jd = b->jd[r];
+        const double *jv = b->jv[r];
+        const double wr = w * b->r[r];
+        for (uint32_t a = 0; a < nd; ++a) {
+            const double wja = w * jd[a];
+            lm->ch_gd[a] += jd[a] * wr;
+            double *dd = &lm->ch_dd[a * STARCAL_LM_FACT_DIRECT];
+            for (uint32_t c = 0; c < nd; ++c) {
+                dd[c] += wja * jd[c];
+            }
+            double *dv = &lm->ch_dv[a * STARCAL_LM_FACT_CHAIN];
+            for (uint32_t v = 0; v < nv; ++v) {
+                dv[v] += wja * jv[v];
+            }
+        }
+        for (uint32_t v = 0; v < nv; ++v) {
+            const double wjv = w * jv[v];
+            lm->ch_gv[v] += jv[v] * wr;
+            for (uint32_t u = 0; u < nv; ++u) {
+                lm->ch_vv[v * STARCAL_LM_FACT_CHAIN + u] += wjv * jv[u];
+            }
+        }
+    }
+}
+
+// Shape checks of a factored block against the problem.
+static int fact_ok(const starcal_lm_t *lm, const starcal_lm_block_t *b)
+{
+    if (b->rows > STARCAL_LM_FACT_ROWS || b->nd > STARCAL_LM_FACT_DIRECT ||
+        b->nv > STARCAL_LM_FACT_CHAIN || (b->nv > 0 && b->chain_m == NULL)) {
+        return 0;
+    }
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        if (b->jd_col[a] >= lm->prob.n_params) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+starcal_status_t starcal_lm_block_densify(starcal_lm_block_t *b, uint32_t n_params)
+{
+    if (b == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (!b->factored) {
+        return STARCAL_OK;
+    }
+    if (n_params < 1 || n_params > STARCAL_LM_NMAX || b->rows > STARCAL_LM_FACT_ROWS ||
+        b->nd > STARCAL_LM_FACT_DIRECT || b->nv > STARCAL_LM_FACT_CHAIN) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (b->nv > 0 && b->chain_m == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        if (b->jd_col[a] >= n_params) {
+            return STARCAL_ERR_RANGE;
+        }
+    }
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        for (uint32_t k = 0; k < n_params; ++k) {
+            double x = 0.0;
+            for (uint32_t v = 0; v < b->nv; ++v) {
+                x += b->jv[r][v] * b->chain_m[(size_t)v * STARCAL_LM_NMAX + k];
+            }
+            b->j[r][k] = x;
+        }
+        for (uint32_t a = 0; a < b->nd; ++a) {
+            b->j[r][b->jd_col[a]] += b->jd[r][a];
+        }
+    }
+    b->factored = 0;
+    return STARCAL_OK;
+}
+
 // Fold one evaluated block (weights applied) into the accumulators.
 static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j)
 {
     const uint32_t n = lm->prob.n_params;
     const uint32_t nl = lm->prob.n_local;
-    double t2 = 0.0;
-    for (uint32_t r = 0; r < b->rows; ++r) {
-        t2 += b->r[r] * b->r[r];
-    }
+    const double t2 = block_sq(b);
     double w = 1.0;
     double rho = t2;
     robust(lm, t2, b->rows, &w, &rho);
@@ -250,7 +450,9 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     }
     double *h = (nl > 0) ? lm->grp_h : lm->acc_h;
     double *g = (nl > 0) ? lm->grp_g : lm->acc_g;
-    if (want_j) {
+    if (want_j && b->factored) {
+        chain_fold(lm, b, w);
+    } else if (want_j) {
         for (uint32_t r = 0; r < b->rows; ++r) {
             const double *jr = b->j[r];
             const double wr = w * b->r[r];
@@ -298,6 +500,7 @@ static void acc_finish(starcal_lm_t *lm, const double *x)
 {
     const uint32_t n = lm->prob.n_params;
     grp_close(lm);
+    chain_flush(lm);
     if (lm->prob.n_local == 0) {
         for (uint32_t i = 0; i < n; ++i) {
             for (uint32_t k = i + 1; k < n; ++k) {
@@ -339,12 +542,7 @@ static starcal_status_t solve_step(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     uint32_t idx[STARCAL_LM_NMAX];
-    uint32_t nf = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        if (!lm->prob.param[i].fixed) {
-            idx[nf++] = i;
-        }
-    }
+    const uint32_t nf = free_index(lm, idx);
     double dmax = 0.0;
     for (uint32_t a = 0; a < nf; ++a) {
         const double d = lm->hmat[idx[a] * n + idx[a]];
@@ -609,12 +807,7 @@ static void finalize(starcal_lm_t *lm)
     starcal_lm_result_t *res = &lm->res;
     const uint32_t n = lm->prob.n_params;
     uint32_t idx[STARCAL_LM_NMAX];
-    uint32_t nf = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        if (!lm->prob.param[i].fixed) {
-            idx[nf++] = i;
-        }
-    }
+    const uint32_t nf = free_index(lm, idx);
     memcpy(res->x, lm->x, sizeof(double) * n);
     res->final_cost = lm->cost;
     res->passes = lm->pass;
@@ -751,13 +944,21 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
         const double *xe = (lm->phase == PH_EVAL) ? lm->xt : lm->x;
         lm->blk.rows = 0;
         lm->blk.group = 0;
-        const starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
+        lm->blk.factored = 0;
+        starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
+        starcal_lm_block_t *blk = &lm->blk;
+        if (st >= 0 && want_j && blk->factored && blk->rows > 0) {
+            if (!fact_ok(lm, blk)) {
+                st = STARCAL_ERR_RANGE;
+            } else if (lm->prob.n_local > 0) {
+                st = starcal_lm_block_densify(blk, lm->prob.n_params);
+            }
+        }
         if (st < 0) {
             lm->res.stop = STARCAL_LM_STOP_FAILED;
             finalize(lm);
             return st;
         }
-        starcal_lm_block_t *blk = &lm->blk;
         if (blk->rows == 0 || blk->rows > STARCAL_LM_MAX_BLOCK_ROWS) {
             continue;
         }
@@ -771,8 +972,22 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             continue;
         }
         if (lm->phase == PH_EVAL) {
-            // Zero the columns of fixed parameters so they never enter H or g.
+            // Zero the columns of fixed parameters so they never enter H or g (a factored
+            // block's chain columns are zeroed when its run opens).
             for (uint32_t r = 0; r < blk->rows; ++r) {
+                if (blk->factored) {
+                    for (uint32_t a = 0; a < blk->nd; ++a) {
+                        if (lm->prob.param[blk->jd_col[a]].fixed || !is_finite(blk->jd[r][a])) {
+                            blk->jd[r][a] = 0.0;
+                        }
+                    }
+                    for (uint32_t v = 0; v < blk->nv; ++v) {
+                        if (!is_finite(blk->jv[r][v])) {
+                            blk->jv[r][v] = 0.0;
+                        }
+                    }
+                    continue;
+                }
                 for (uint32_t i = 0; i < lm->prob.n_params; ++i) {
                     if (lm->prob.param[i].fixed || !is_finite(blk->j[r][i])) {
                         blk->j[r][i] = 0.0;
@@ -794,10 +1009,7 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
                 ++lm->hist_count;
             }
         } else {
-            double t2 = 0.0;
-            for (uint32_t r = 0; r < blk->rows; ++r) {
-                t2 += blk->r[r] * blk->r[r];
-            }
+            const double t2 = block_sq(blk);
             const double lim = lm->opt.reject_sigma * lm->scale;
             if (t2 > lim * lim * (double)blk->rows) {
                 bit_set(lm->rejected, b);
