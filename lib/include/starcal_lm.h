@@ -178,6 +178,7 @@ typedef struct starcal_lm {
     uint32_t pass;
     uint32_t iter_in_pass;
     double mu, nu;
+    double mu_last;             /* damping at the end of the last finished pass */
     double x[STARCAL_LM_NMAX];
     double xt[STARCAL_LM_NMAX];
     double hstep[STARCAL_LM_NMAX];
@@ -207,11 +208,10 @@ typedef struct starcal_lm {
     uint32_t ch_col[STARCAL_LM_FACT_DIRECT];
     double ch_m[STARCAL_LM_FACT_CHAIN * STARCAL_LM_NMAX];
     double ch_t[STARCAL_LM_FACT_CHAIN * STARCAL_LM_NMAX];
-    double ch_dd[STARCAL_LM_FACT_DIRECT * STARCAL_LM_FACT_DIRECT];
-    double ch_dv[STARCAL_LM_FACT_DIRECT * STARCAL_LM_FACT_CHAIN];
-    double ch_vv[STARCAL_LM_FACT_CHAIN * STARCAL_LM_FACT_CHAIN];
-    double ch_gd[STARCAL_LM_FACT_DIRECT];
-    double ch_gv[STARCAL_LM_FACT_CHAIN];
+    double ch_u[(STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN) *
+                (STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN + 1) / 2]; /* packed w z zᵀ */
+    double ch_gz[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];         /* w z r */
+    double ch_x[STARCAL_LM_NMAX];
     double acc_r2;
     double r2_at_x;
     double wr2_at_x;
