@@ -212,6 +212,8 @@ typedef struct starcal_lm {
                 (STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN + 1) / 2]; /* packed w z zᵀ */
     double ch_gz[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];         /* w z r */
     double ch_x[STARCAL_LM_NMAX];
+    uint32_t ch_mcol[STARCAL_LM_NMAX]; /* nonzero columns of ch_m, ascending */
+    uint32_t ch_nm;
     double acc_r2;
     double r2_at_x;
     double wr2_at_x;

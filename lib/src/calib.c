@@ -851,6 +851,19 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
 
 /* ---- LM callback ------------------------------------------------------------------- */
 
+// 1 if a[0..n) and b[0..n) hold the same values, signs of zeros included; a NaN never
+// matches (forces a recompute, never a stale cache). Called once per block: newlib-nano's
+// byte-wise memcmp cost ~5 instructions per byte there.
+static int same_values(const double *a, const double *b, uint32_t n)
+{
+    for (uint32_t i = 0; i < n; ++i) {
+        if (a[i] != b[i] || signbit(a[i]) != signbit(b[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 // ACFCM star image b as an LM block in factored form (starcal_lm_block_t): the free
 // intrinsics are the direct columns, jv the chain part, and the frame's B in LM columns
 // the chain matrix shared by the frame's star images. With a row time every star image
@@ -922,7 +935,7 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
         return STARCAL_OK;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
-    if (c->prep_gen == 0 || memcmp(c->prep_x, x, sizeof(double) * c->n_lm) != 0) {
+    if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
         prepare(c, x, pc);
         memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
         c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
@@ -1664,7 +1677,7 @@ static starcal_status_t map_eval(void *user, uint32_t i, uint32_t k, const doubl
         return 1;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
-    if (c->prep_gen == 0 || memcmp(c->prep_x, x, sizeof(double) * c->n_lm) != 0) {
+    if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
         prepare(c, x, pc);
         memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
         c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;

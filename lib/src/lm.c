@@ -267,7 +267,8 @@ static uint32_t packed_index(uint32_t m, uint32_t i, uint32_t k)
 // [Udd Udv; . Uvv], gz = sum_b w z r = [gd; gv], and J_b = E jd_b + jv_b M:
 //   sum_b w Jᵀ J = E Udd Eᵀ + E Udv M + (E Udv M)ᵀ + Mᵀ Uvv M,  sum_b w Jᵀ r = E gd + Mᵀ gv.
 // Each entry (i, k) of the full sum goes to H[i][k] when i <= k (acc_finish mirrors);
-// direct columns of fixed parameters are skipped (M's were zeroed in chain_open).
+// direct columns of fixed parameters are skipped, and M enters only through its nonzero
+// columns (chain_open zeroed the fixed ones).
 static void chain_flush(starcal_lm_t *lm)
 {
     if (!lm->ch_open) {
@@ -278,6 +279,8 @@ static void chain_flush(starcal_lm_t *lm)
     const uint32_t nd = lm->ch_nd;
     const uint32_t nv = lm->ch_nv;
     const uint32_t m = nd + nv;
+    const uint32_t nm = lm->ch_nm;
+    const uint32_t *mc = lm->ch_mcol;
     const double *u = lm->ch_u;
     const double *mm = lm->ch_m;
     double *h = lm->acc_h;
@@ -301,59 +304,61 @@ static void chain_flush(starcal_lm_t *lm)
                 h[(size_t)ib * n + ia] += v;
             }
         }
-        // Row a of Udv M, added at (ia, k) and at (k, ia).
-        for (uint32_t k = 0; k < n; ++k) {
-            x[k] = 0.0;
+        // Row a of Udv M (its nonzero columns), added at (ia, k) and at (k, ia).
+        for (uint32_t j = 0; j < nm; ++j) {
+            x[j] = 0.0;
         }
         for (uint32_t v = 0; v < nv; ++v) {
             const double c = u[packed_index(m, a, nd + v)];
             const double *mv = &mm[(size_t)v * STARCAL_LM_NMAX];
-            for (uint32_t k = 0; k < n; ++k) {
-                x[k] += c * mv[k];
+            for (uint32_t j = 0; j < nm; ++j) {
+                x[j] += c * mv[mc[j]];
             }
         }
-        for (uint32_t k = 0; k < ia; ++k) {
-            h[(size_t)k * n + ia] += x[k];
-        }
-        h[(size_t)ia * n + ia] += 2.0 * x[ia];
-        for (uint32_t k = ia + 1u; k < n; ++k) {
-            h[(size_t)ia * n + k] += x[k];
+        for (uint32_t j = 0; j < nm; ++j) {
+            const uint32_t k = mc[j];
+            if (k < ia) {
+                h[(size_t)k * n + ia] += x[j];
+            } else if (k > ia) {
+                h[(size_t)ia * n + k] += x[j];
+            } else {
+                h[(size_t)ia * n + ia] += 2.0 * x[j];
+            }
         }
     }
-    // T = Uvv M, then H += Mᵀ T (upper triangle) and g += Mᵀ gv.
+    // T = Uvv M, then H += Mᵀ T (upper triangle) and g += Mᵀ gv, over M's nonzero
+    // columns (ascending, so k >= i is j >= the index of i).
     double *t = lm->ch_t;
     for (uint32_t v = 0; v < nv; ++v) {
         double *tv = &t[(size_t)v * STARCAL_LM_NMAX];
-        for (uint32_t k = 0; k < n; ++k) {
-            tv[k] = 0.0;
+        for (uint32_t j = 0; j < nm; ++j) {
+            tv[j] = 0.0;
         }
         for (uint32_t w = 0; w < nv; ++w) {
             const double c = (v <= w) ? u[packed_index(m, nd + v, nd + w)]
                                       : u[packed_index(m, nd + w, nd + v)];
             const double *mw = &mm[(size_t)w * STARCAL_LM_NMAX];
-            for (uint32_t k = 0; k < n; ++k) {
-                tv[k] += c * mw[k];
+            for (uint32_t j = 0; j < nm; ++j) {
+                tv[j] += c * mw[mc[j]];
             }
         }
     }
-    for (uint32_t i = 0; i < n; ++i) {
+    for (uint32_t q = 0; q < nm; ++q) {
+        const uint32_t i = mc[q];
         double *hrow = &h[(size_t)i * n];
         for (uint32_t v = 0; v < nv; ++v) {
             const double c = mm[(size_t)v * STARCAL_LM_NMAX + i];
-            if (c == 0.0) {
-                continue;
-            }
             lm->acc_g[i] += c * lm->ch_gz[nd + v];
             const double *tv = &t[(size_t)v * STARCAL_LM_NMAX];
-            for (uint32_t k = i; k < n; ++k) {
-                hrow[k] += c * tv[k];
+            for (uint32_t j = q; j < nm; ++j) {
+                hrow[mc[j]] += c * tv[j];
             }
         }
     }
 }
 
 // Open a run for block b: copy its chain matrix with the fixed and non-finite columns
-// zeroed (they never enter H or g) and clear the run's sums.
+// zeroed (they never enter H or g), list its nonzero columns and clear the run's sums.
 static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
 {
     const uint32_t n = lm->prob.n_params;
@@ -361,23 +366,37 @@ static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
     lm->ch_id = b->chain;
     lm->ch_nd = b->nd;
     lm->ch_nv = b->nv;
-    memcpy(lm->ch_col, b->jd_col, sizeof(uint32_t) * b->nd);
-    for (uint32_t v = 0; v < b->nv; ++v) {
-        for (uint32_t k = 0; k < n; ++k) {
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        lm->ch_col[a] = b->jd_col[a];
+    }
+    lm->ch_nm = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        int nz = 0;
+        for (uint32_t v = 0; v < b->nv; ++v) {
             const double x = b->chain_m[(size_t)v * STARCAL_LM_NMAX + k];
-            lm->ch_m[v * STARCAL_LM_NMAX + k] =
-                (lm->prob.param[k].fixed || !is_finite(x)) ? 0.0 : x;
+            const double y = (lm->prob.param[k].fixed || !is_finite(x)) ? 0.0 : x;
+            lm->ch_m[v * STARCAL_LM_NMAX + k] = y;
+            nz |= (y != 0.0) ? 1 : 0;
+        }
+        if (nz) {
+            lm->ch_mcol[lm->ch_nm++] = k;
         }
     }
-    memset(lm->ch_u, 0, sizeof lm->ch_u);
-    memset(lm->ch_gz, 0, sizeof lm->ch_gz);
+    const uint32_t m = b->nd + b->nv;
+    for (uint32_t i = 0; i < (m * (m + 1u)) / 2u; ++i) {
+        lm->ch_u[i] = 0.0;
+    }
+    for (uint32_t i = 0; i < m; ++i) {
+        lm->ch_gz[i] = 0.0;
+    }
 }
 
 // Fold a factored block with weight w into the open run (a new run when its chain id or
-// direct columns differ from the open one's): U += w z zᵀ, gz += w z r over its rows,
-// both rows in one sweep of the packed triangle.
+// direct columns differ from the open one's): U += w z zᵀ, gz += w z r over its rows
+// (z = [jd, jv]), both rows in one sweep of the packed triangle.
 static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
 {
+    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
     int same = (lm->ch_open && lm->ch_id == b->chain && lm->ch_nd == b->nd &&
                 lm->ch_nv == b->nv) ? 1 : 0;
     for (uint32_t a = 0; same && a < b->nd; ++a) {
@@ -388,27 +407,33 @@ static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
         chain_open(lm, b);
     }
     const uint32_t nd = b->nd;
-    const uint32_t m = nd + b->nv;
-    double z0[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];
-    double z1[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];
+    const uint32_t nv = b->nv;
     const int two = (b->rows > 1u) ? 1 : 0;
-    for (uint32_t a = 0; a < nd; ++a) {
-        z0[a] = b->jd[0][a];
-        z1[a] = two ? b->jd[1][a] : 0.0;
-    }
-    for (uint32_t v = 0; v < b->nv; ++v) {
-        z0[nd + v] = b->jv[0][v];
-        z1[nd + v] = two ? b->jv[1][v] : 0.0;
-    }
+    const double *d0 = b->jd[0];
+    const double *d1 = two ? b->jd[1] : k_zero;
+    const double *v0 = b->jv[0];
+    const double *v1 = two ? b->jv[1] : k_zero;
     const double wr0 = w * b->r[0];
     const double wr1 = two ? w * b->r[1] : 0.0;
     double *u = lm->ch_u;
-    for (uint32_t i = 0; i < m; ++i) {
-        const double a0 = w * z0[i];
-        const double a1 = w * z1[i];
-        lm->ch_gz[i] += z0[i] * wr0 + z1[i] * wr1;
-        for (uint32_t k = i; k < m; ++k) {
-            *u++ += a0 * z0[k] + a1 * z1[k];
+    double *gz = lm->ch_gz;
+    for (uint32_t i = 0; i < nd; ++i) {
+        const double a0 = w * d0[i];
+        const double a1 = w * d1[i];
+        gz[i] += d0[i] * wr0 + d1[i] * wr1;
+        for (uint32_t k = i; k < nd; ++k) {
+            *u++ += a0 * d0[k] + a1 * d1[k];
+        }
+        for (uint32_t k = 0; k < nv; ++k) {
+            *u++ += a0 * v0[k] + a1 * v1[k];
+        }
+    }
+    for (uint32_t i = 0; i < nv; ++i) {
+        const double a0 = w * v0[i];
+        const double a1 = w * v1[i];
+        gz[nd + i] += v0[i] * wr0 + v1[i] * wr1;
+        for (uint32_t k = i; k < nv; ++k) {
+            *u++ += a0 * v0[k] + a1 * v1[k];
         }
     }
 }
