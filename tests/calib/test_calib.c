@@ -14,6 +14,10 @@
 #define TOL_LAB_MOUNT_RAD 1e-6 // lab: one star per frame, float centroids (0.2")
 #define TOL_JAC_REL 2e-5     // analytic vs central-difference Jacobian, relative to row scale
 #define STEP_BUDGET 3000u    // star images per step call
+// Robust solve (Huber pass, rejection, warm-started re-solve) from two starting points:
+// the answers agree to this fraction of their sigma (measured 2e-6 on x86-64). The pass-0
+// scale measured at x0 still enters the rejection, so the agreement is not bit-exact.
+#define TOL_START_SIGMA 1e-4
 
 // Firmware (QEMU) runs a shorter paper trajectory: 12 s (12 deg) per axis, 180 frames,
 // so the whole test stays within the default test time; hosts run the paper's 450.
@@ -277,7 +281,7 @@ static void test_lab_recovers_truth(void **state)
 
 // Analytic Jacobian rows vs central differences at the initial point, for a sample of
 // blocks of every method.
-static void jacobian_check(starcal_calib_method_t method, int estimate_all)
+static void jacobian_check(starcal_calib_method_t method, int estimate_all, double row_time_s)
 {
     if (method == STARCAL_CALIB_LAB) {
         const double bg[2] = {30.0 * SIM_DEG, 89.5 * SIM_DEG}; // the simulator's lab preset
@@ -293,7 +297,7 @@ static void jacobian_check(starcal_calib_method_t method, int estimate_all)
     if (estimate_all) {
         cfg.estimate_bias = 1;
         cfg.estimate_time_offset = 1;
-        cfg.row_time_s = 2e-5;
+        cfg.row_time_s = row_time_s;
     }
     starcal_calib_data_t d;
     sim_data(&g_sim, &d);
@@ -371,25 +375,34 @@ static void jacobian_check(starcal_calib_method_t method, int estimate_all)
 static void test_jacobian_acfcm(void **state)
 {
     (void)state;
-    jacobian_check(STARCAL_CALIB_ACFCM, 1);
+    // With a row time every star image has its own rotation chain (dense blocks).
+    jacobian_check(STARCAL_CALIB_ACFCM, 1, 2e-5);
+}
+
+static void test_jacobian_acfcm_frame_chain(void **state)
+{
+    (void)state;
+    // Without one the star images of a frame share its chain (factored blocks, expanded
+    // by the debug hook): time offset and bias still estimated.
+    jacobian_check(STARCAL_CALIB_ACFCM, 1, 0.0);
 }
 
 static void test_jacobian_ba(void **state)
 {
     (void)state;
-    jacobian_check(STARCAL_CALIB_BA, 0);
+    jacobian_check(STARCAL_CALIB_BA, 0, 0.0);
 }
 
 static void test_jacobian_iaicm(void **state)
 {
     (void)state;
-    jacobian_check(STARCAL_CALIB_IAICM, 0);
+    jacobian_check(STARCAL_CALIB_IAICM, 0, 0.0);
 }
 
 static void test_jacobian_lab(void **state)
 {
     (void)state;
-    jacobian_check(STARCAL_CALIB_LAB, 0);
+    jacobian_check(STARCAL_CALIB_LAB, 0, 0.0);
 }
 
 // 10 % of the star images misidentified (assigned to a wrong catalogue star): the
@@ -429,6 +442,40 @@ static void test_misidentified_robust(void **state)
     SC_ASSERT_NEAR(g_res.camera.p.q2, clean.camera.p.q2, clean.sigma[4]);
     SC_ASSERT_NEAR(g_res.camera.p.p1, clean.camera.p.p1, clean.sigma[5]);
     SC_ASSERT_NEAR(g_res.camera.p.p2, clean.camera.p.p2, clean.sigma[6]);
+}
+
+// The default robust solve (Huber pass 0 at the scale of x0, rejection, re-solve at the
+// solution's scale, warm-started) reaches the same answer from two different starts.
+static void test_robust_answer_independent_of_start(void **state)
+{
+    (void)state;
+    sim_paper_opts_t o;
+    paper_opts(&o);
+    o.noise_px = 0.1;
+    sim_paper(&g_sim, &o);
+    starcal_calib_config_t cfg;
+    starcal_calib_config_default(&cfg);
+    starcal_calib_data_t d;
+    sim_data(&g_sim, &d);
+    init_engine(g_sim.q_sg_init);
+    assert_int_equal(run(&g_cal, &cfg, &d, &g_res), STARCAL_OK);
+    assert_int_equal(g_res.status, STARCAL_CALIB_CONVERGED);
+    const starcal_calib_result_t a = g_res;
+    starcal_camera_t start = g_sim.cam_init;
+    start.p.cx += 3.0;
+    start.p.cy -= 2.0;
+    start.p.f_mm += 0.01;
+    const starcal_calib_model_t f = model(&start, g_sim.q_sg_init);
+    assert_int_equal(starcal_calib_init(&g_cal, &f), STARCAL_OK);
+    assert_int_equal(run(&g_cal, &cfg, &d, &g_res), STARCAL_OK);
+    assert_int_equal(g_res.status, STARCAL_CALIB_CONVERGED);
+    double pa[7];
+    double pb[7];
+    starcal_camera_params_to_array(&a.camera.p, pa);
+    starcal_camera_params_to_array(&g_res.camera.p, pb);
+    for (int k = 0; k < 7; ++k) {
+        SC_ASSERT_NEAR(pb[k], pa[k], TOL_START_SIGMA * a.sigma[k]);
+    }
 }
 
 /* ---- gates ---- */
@@ -653,10 +700,12 @@ int main(void)
         cmocka_unit_test(test_iaicm_recovers_truth),
         cmocka_unit_test(test_lab_recovers_truth),
         cmocka_unit_test(test_jacobian_acfcm),
+        cmocka_unit_test(test_jacobian_acfcm_frame_chain),
         cmocka_unit_test(test_jacobian_ba),
         cmocka_unit_test(test_jacobian_iaicm),
         cmocka_unit_test(test_jacobian_lab),
         cmocka_unit_test(test_misidentified_robust),
+        cmocka_unit_test(test_robust_answer_independent_of_start),
         cmocka_unit_test(test_gates),
         cmocka_unit_test(test_accept_store_blob),
         cmocka_unit_test(test_call_order_and_bad_input),

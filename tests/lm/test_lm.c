@@ -16,6 +16,9 @@
 // bound keeps a 4x margin over the worst measured value while the cause is open.
 #define TOL_SCHUR_COV_REL 5e-8
 #define TOL_PRIOR 1e-9          // MAP with a single-parameter prior, analytic
+#define TOL_FACT_REL 1e-12      // factored vs dense blocks: normal matrix and cost, relative
+#define TOL_FACT_SIGMA 1e-6     // factored vs dense blocks: solution, in its sigma (the last
+                                // step's rounding; measured 1e-11 sigma)
 #define N_GROUPS 6
 #define N_PER_GROUP 20
 #define N_OBS (N_GROUPS * N_PER_GROUP)
@@ -336,6 +339,177 @@ static void test_bounded_step(void **state)
     assert_int_equal(starcal_lm_step(&g_lm2, eval_count, &g_fit, 7u), STARCAL_ERR_STATE);
 }
 
+// Two observations per block, Jacobian dense or factored (J = E jd + jv M with the chain
+// M shared by a group's blocks): direct columns (a, b) carry e - t/2 and a t e, the chain
+// rows are M0 = unit vector of the group offset and M1 = e_a / 2 with jv = (1, t), so the
+// factored rows equal the dense ones while M overlaps a direct column.
+static double g_chain[2 * STARCAL_LM_NMAX];
+static int g_factored;
+
+static starcal_status_t eval_pairs(void *user, uint32_t b, const double *x, int want_j,
+                                   starcal_lm_block_t *out)
+{
+    fit_t *f = (fit_t *)user;
+    const uint32_t i0 = 2u * b;
+    const int g = (int)i0 / N_PER_GROUP;
+    if (!f->joint && (int)i0 % N_PER_GROUP == 0) {
+        refit_group(f, g, x);
+    }
+    const double d = f->joint ? x[2 + g] : f->d_est[g];
+    const double s = f->inv_sigma;
+    out->rows = 2;
+    out->group = (uint32_t)g;
+    for (uint32_t r = 0; r < 2; ++r) {
+        const double t = f->t[i0 + r];
+        const double e = exp(x[1] * t);
+        out->r[r] = (x[0] * e + d - f->y[i0 + r]) * s;
+        if (!want_j) {
+            continue;
+        }
+        out->jl[r][0] = s;
+        if (!g_factored) {
+            for (int k = 0; k < STARCAL_LM_NMAX; ++k) {
+                out->j[r][k] = 0.0;
+            }
+            out->j[r][0] = e * s;
+            out->j[r][1] = x[0] * t * e * s;
+            if (f->joint) {
+                out->j[r][2 + g] = s;
+            }
+            continue;
+        }
+        out->jd[r][0] = (e - 0.5 * t) * s;
+        out->jd[r][1] = x[0] * t * e * s;
+        out->jv[r][0] = s;
+        out->jv[r][1] = t * s;
+    }
+    if (want_j && g_factored) {
+        for (int k = 0; k < 2 * STARCAL_LM_NMAX; ++k) {
+            g_chain[k] = 0.0;
+        }
+        if (f->joint) {
+            g_chain[2 + g] = 1.0;
+        }
+        g_chain[STARCAL_LM_NMAX + 0] = 0.5;
+        out->factored = 1;
+        out->nd = 2;
+        out->nv = 2;
+        out->jd_col[0] = 0;
+        out->jd_col[1] = 1;
+        out->chain = (uint32_t)g;
+        out->chain_m = g_chain;
+    }
+    return STARCAL_OK;
+}
+
+// max_iter 0: default robust options; otherwise plain least squares stopped after
+// max_iter iterations (one step from x0 tests the normal equations at x0).
+static void solve_pairs(starcal_lm_t *lm, int factored, int joint, int fix_b, uint32_t max_iter)
+{
+    g_factored = factored;
+    g_fit.joint = joint;
+    starcal_lm_problem_t p;
+    setup_problem(&p, joint);
+    p.n_blocks = N_OBS / 2;
+    p.param[1].fixed = (uint8_t)fix_b;
+    p.param[1].x0 = fix_b ? k_b : -0.2;
+    starcal_lm_options_t o;
+    starcal_lm_options_default(&o); // Huber + rejection: weights below 1 on the outliers
+    if (max_iter > 0u) {
+        o = plain_options();
+        o.max_iterations = max_iter;
+    }
+    assert_int_equal(starcal_lm_init(lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(lm, eval_pairs, &g_fit), STARCAL_OK);
+}
+
+static void expect_same_solve(const starcal_lm_t *a, const starcal_lm_t *b, double tol_x_sigma,
+                              double tol_h_rel)
+{
+    const starcal_lm_result_t *ra = starcal_lm_result(a);
+    const starcal_lm_result_t *rb = starcal_lm_result(b);
+    assert_non_null(ra);
+    assert_non_null(rb);
+    assert_int_equal(ra->iterations, rb->iterations);
+    assert_int_equal(ra->blocks_rejected, rb->blocks_rejected);
+    SC_ASSERT_NEAR(rb->final_cost, ra->final_cost, TOL_FACT_REL * ra->final_cost);
+    for (uint32_t i = 0; i < ra->n_params; ++i) {
+        SC_ASSERT_NEAR(rb->x[i], ra->x[i], tol_x_sigma * sqrt(ra->cov[i][i]) + 1e-300);
+        for (uint32_t k = 0; k < ra->n_params; ++k) {
+            SC_ASSERT_NEAR(rb->h[i][k], ra->h[i][k], tol_h_rel * (fabs(ra->h[i][i]) + 1.0));
+        }
+    }
+}
+
+// Factored blocks give the dense blocks' normal equations (one step from x0: the same
+// step to rounding) and the same robust solve: joint (runs expanded through the chain),
+// with a fixed direct column, and with local parameters (blocks expanded to dense rows).
+// After a full solve the two end at points 1e-11 apart, where H differs by its slope.
+static void test_factored_equals_dense(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 5u, 3);
+    for (int fix_b = 0; fix_b < 2; ++fix_b) {
+        solve_pairs(&g_lm, 0, 1, fix_b, 1u);
+        solve_pairs(&g_lm2, 1, 1, fix_b, 1u);
+        expect_same_solve(&g_lm, &g_lm2, TOL_FACT_REL, TOL_FACT_REL);
+        solve_pairs(&g_lm, 0, 1, fix_b, 0u);
+        solve_pairs(&g_lm2, 1, 1, fix_b, 0u);
+        expect_same_solve(&g_lm, &g_lm2, TOL_FACT_SIGMA, TOL_FACT_SIGMA);
+        assert_true(starcal_lm_result(&g_lm)->blocks_rejected > 0u);
+    }
+    solve_pairs(&g_lm, 0, 0, 0, 1u);
+    solve_pairs(&g_lm2, 1, 0, 0, 1u);
+    expect_same_solve(&g_lm, &g_lm2, TOL_FACT_REL, TOL_FACT_REL);
+}
+
+static starcal_status_t eval_bad_factored(void *user, uint32_t b, const double *x,
+                                          int want_j, starcal_lm_block_t *out)
+{
+    const starcal_status_t st = eval_pairs(user, b, x, want_j, out);
+    if (want_j) {
+        out->factored = 1;
+        out->nd = STARCAL_LM_FACT_DIRECT + 1u;
+    }
+    return st;
+}
+
+// A malformed factored block ends the solve with a status; densify checks its input.
+static void test_factored_bad_block(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 6u, 0);
+    g_fit.joint = 1;
+    g_factored = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    p.n_blocks = N_OBS / 2;
+    const starcal_lm_options_t o = plain_options();
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_bad_factored, &g_fit), STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_lm_result(&g_lm)->stop, STARCAL_LM_STOP_FAILED);
+    static starcal_lm_block_t blk;
+    const double x[STARCAL_LM_NMAX] = {1.0, -0.2, 0.0};
+    assert_int_equal(eval_pairs(&g_fit, 0u, x, 1, &blk), STARCAL_OK);
+    assert_int_equal(starcal_lm_block_densify(NULL, 8u), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_lm_block_densify(&blk, 0u), STARCAL_ERR_RANGE);
+    blk.jd_col[1] = 8u;
+    assert_int_equal(starcal_lm_block_densify(&blk, 8u), STARCAL_ERR_RANGE);
+    blk.jd_col[1] = 1u;
+    blk.chain_m = NULL;
+    assert_int_equal(starcal_lm_block_densify(&blk, 8u), STARCAL_ERR_NULL);
+    blk.chain_m = g_chain;
+    assert_int_equal(starcal_lm_block_densify(&blk, 8u), STARCAL_OK);
+    assert_int_equal(blk.factored, 0u);
+    // Expanded rows equal the analytic Jacobian: (e, a t e, 1 at the group offset).
+    const double t = g_fit.t[0];
+    const double e = exp(x[1] * t);
+    SC_ASSERT_NEAR(blk.j[0][0], e, 1e-15);
+    SC_ASSERT_NEAR(blk.j[0][1], x[0] * t * e, 1e-15);
+    SC_ASSERT_NEAR(blk.j[0][2], 1.0, 1e-15);
+    SC_ASSERT_NEAR(blk.j[0][3], 0.0, 1e-15);
+}
+
 static void test_bad_input(void **state)
 {
     (void)state;
@@ -374,6 +548,8 @@ int main(void)
         cmocka_unit_test(test_fixed_and_prior),
         cmocka_unit_test(test_outliers_rejected),
         cmocka_unit_test(test_bounded_step),
+        cmocka_unit_test(test_factored_equals_dense),
+        cmocka_unit_test(test_factored_bad_block),
         cmocka_unit_test(test_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
