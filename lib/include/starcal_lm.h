@@ -224,6 +224,7 @@ typedef struct starcal_lm {
     double prior_info[STARCAL_LM_NMAX];
     uint32_t trial_is_initial;
     uint32_t pass0_scaled;
+    uint32_t first_no_j;        /* 1: the first sweep at x0 evaluates residuals only */
     double scale;
     double rms_component;
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];

@@ -115,6 +115,10 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     lm->res.n_free = n_free;
     lm->phase = PH_EVAL;
     lm->trial_is_initial = 1;
+    // With a robust loss the first sweep at x0 only measures F and the residual RMS for
+    // the scale (pass 0 then re-evaluates with the scale's weights): skip its Jacobians.
+    // A Schur group needs them to keep its cost, so only without local parameters.
+    lm->first_no_j = (o.loss != STARCAL_LM_LOSS_NONE && prob->n_local == 0) ? 1u : 0u;
     lm->magic = LM_MAGIC;
     return STARCAL_OK;
 }
@@ -720,6 +724,8 @@ static void eval_done(starcal_lm_t *lm)
             return;
         }
         take_acc(lm);
+        const int had_j = !lm->first_no_j;
+        lm->first_no_j = 0;
         if (lm->pass == 0 && !lm->pass0_scaled) {
             lm->res.initial_cost = lm->cost;
             if (lm->opt.loss != STARCAL_LM_LOSS_NONE && lm->r2_at_x > 0.0) {
@@ -728,6 +734,13 @@ static void eval_done(starcal_lm_t *lm)
                 start_scale(lm);
                 return;
             }
+        }
+        if (!had_j) {
+            // The first sweep built no normal equations (see first_no_j): build them.
+            lm->phase = PH_EVAL;
+            lm->next_block = 0;
+            acc_reset(lm);
+            return;
         }
         // MNT Alg. 3.16: mu0 = tau max(a_ii); with Marquardt scaling the factor is tau.
         // A robust re-solve (pass > 0) starts at the previous pass's minimum, where that
@@ -1005,7 +1018,7 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             continue;
         }
         --budget;
-        const int want_j = (lm->phase == PH_EVAL) ? 1 : 0;
+        const int want_j = (lm->phase == PH_EVAL && !lm->first_no_j) ? 1 : 0;
         const double *xe = (lm->phase == PH_EVAL) ? lm->xt : lm->x;
         lm->blk.rows = 0;
         lm->blk.group = 0;
@@ -1040,7 +1053,7 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             // Zero the columns of fixed parameters so they never enter H or g (a factored
             // block's fixed columns are skipped when its run is added, and its entries
             // are checked one by one only when their sum is not finite).
-            for (uint32_t r = 0; r < blk->rows; ++r) {
+            for (uint32_t r = 0; want_j && r < blk->rows; ++r) {
                 if (blk->factored) {
                     double sum = 0.0;
                     for (uint32_t a = 0; a < blk->nd; ++a) {
