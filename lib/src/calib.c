@@ -851,13 +851,17 @@ static starcal_status_t iaicm_frame(starcal_calib_t *c, const prep_t *p, uint32_
 
 /* ---- LM callback ------------------------------------------------------------------- */
 
-// 1 if a[0..n) and b[0..n) hold the same values, signs of zeros included; a NaN never
-// matches (forces a recompute, never a stale cache). Called once per block: newlib-nano's
-// byte-wise memcmp cost ~5 instructions per byte there.
+// 1 if a[0..n) and b[0..n) have the same bit patterns (the model-cache key: a -0.0/+0.0
+// or NaN-payload difference only forces a recompute). Called once per block: two 64-bit
+// compares per value instead of newlib-nano's byte-wise memcmp or a floating compare.
 static int same_values(const double *a, const double *b, uint32_t n)
 {
     for (uint32_t i = 0; i < n; ++i) {
-        if (a[i] != b[i] || signbit(a[i]) != signbit(b[i])) {
+        uint64_t ua;
+        uint64_t ub;
+        memcpy(&ua, &a[i], sizeof ua);
+        memcpy(&ub, &b[i], sizeof ub);
+        if (ua != ub) {
             return 0;
         }
     }
