@@ -25,8 +25,18 @@
  * residual components at x0 (a histogram median) and solves with the Huber or Cauchy loss
  * of that scale (plain least squares with STARCAL_LM_LOSS_NONE); each later pass
  * re-estimates s at the current solution, rejects blocks with
- * |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves. Passes stop when a pass rejects
- * nothing new, or after a pass that ends without converging.
+ * |r_b|^2 > reject_sigma^2 s^2 m_b, and re-solves from the previous pass's solution with
+ * that pass's final damping when it is below tau (a warm start: the path changes, not the
+ * minimum). Passes stop when a pass rejects nothing new, or after a pass that ends without
+ * converging. With a robust loss the first sweep at x0 evaluates residuals only (it
+ * measures F(x0) and the scale's RMS; problems without local parameters).
+ *
+ * A rejected trial ends a pass as converged when its predicted decrease is below 1e-15 F
+ * and its actual change within the rounding noise of F (1e-12 F).
+ *
+ * Star images that share a rotation chain can be given in factored form
+ * (starcal_lm_block_t): their normal-equation terms are accumulated in a small packed
+ * matrix per run and expanded once per run.
  *
  * Work is bounded per call: starcal_lm_step() evaluates at most `max_blocks` blocks and
  * returns STARCAL_IN_PROGRESS until the solve has finished (then STARCAL_OK).
