@@ -22,6 +22,7 @@ enum {
 
 #define LM_MU_MAX 1e32
 #define LM_SINGULAR_COND 1e300
+#define LM_COST_NOISE 1e-12 /* relative rounding noise of F allowed in the minimum test */
 
 void starcal_lm_options_default(starcal_lm_options_t *opt)
 {
@@ -114,8 +115,34 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     lm->res.n_free = n_free;
     lm->phase = PH_EVAL;
     lm->trial_is_initial = 1;
+    // With a robust loss the first sweep at x0 only measures F and the residual RMS for
+    // the scale (pass 0 then re-evaluates with the scale's weights): skip its Jacobians.
+    // A Schur group needs them to keep its cost, so only without local parameters.
+    lm->first_no_j = (o.loss != STARCAL_LM_LOSS_NONE && prob->n_local == 0) ? 1u : 0u;
     lm->magic = LM_MAGIC;
     return STARCAL_OK;
+}
+
+// Indices of the free parameters into idx; returns their count.
+static uint32_t free_index(const starcal_lm_t *lm, uint32_t idx[STARCAL_LM_NMAX])
+{
+    uint32_t nf = 0;
+    for (uint32_t i = 0; i < lm->prob.n_params; ++i) {
+        if (!lm->prob.param[i].fixed) {
+            idx[nf++] = i;
+        }
+    }
+    return nf;
+}
+
+// Squared norm of a block's residual.
+static double block_sq(const starcal_lm_block_t *b)
+{
+    double t2 = 0.0;
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        t2 += b->r[r] * b->r[r];
+    }
+    return t2;
 }
 
 // Robust weight w and loss rho for a block with squared norm t2 (scale c, c > 0).
@@ -159,6 +186,7 @@ static void acc_reset(starcal_lm_t *lm)
     lm->acc_groups = 0;
     lm->acc_singular = 0;
     lm->grp_open = 0;
+    lm->ch_open = 0;
 }
 
 static void grp_reset(starcal_lm_t *lm, uint32_t id)
@@ -232,15 +260,245 @@ static void grp_close(starcal_lm_t *lm)
     ++lm->acc_groups;
 }
 
+// Index of entry (i, k), i <= k, of the packed upper triangle of an m x m matrix.
+static uint32_t packed_index(uint32_t m, uint32_t i, uint32_t k)
+{
+    return i * m - (i * (i - 1u)) / 2u + (k - i);
+}
+
+// Add the open run of factored blocks to the upper triangle of the normal equations
+// (n_local == 0). With z_b = [jd_b, jv_b] and the run's packed sums U = sum_b w z zᵀ =
+// [Udd Udv; . Uvv], gz = sum_b w z r = [gd; gv], and J_b = E jd_b + jv_b M:
+//   sum_b w Jᵀ J = E Udd Eᵀ + E Udv M + (E Udv M)ᵀ + Mᵀ Uvv M,  sum_b w Jᵀ r = E gd + Mᵀ gv.
+// Each entry (i, k) of the full sum goes to H[i][k] when i <= k (acc_finish mirrors);
+// direct columns of fixed parameters are skipped, and M enters only through its nonzero
+// columns (chain_open zeroed the fixed ones).
+static void chain_flush(starcal_lm_t *lm)
+{
+    if (!lm->ch_open) {
+        return;
+    }
+    lm->ch_open = 0;
+    const uint32_t n = lm->prob.n_params;
+    const uint32_t nd = lm->ch_nd;
+    const uint32_t nv = lm->ch_nv;
+    const uint32_t m = nd + nv;
+    const uint32_t nm = lm->ch_nm;
+    const uint32_t *mc = lm->ch_mcol;
+    const double *u = lm->ch_u;
+    const double *mm = lm->ch_m;
+    double *h = lm->acc_h;
+    double *x = lm->ch_x;
+    for (uint32_t a = 0; a < nd; ++a) {
+        const uint32_t ia = lm->ch_col[a];
+        if (lm->prob.param[ia].fixed) {
+            continue;
+        }
+        lm->acc_g[ia] += lm->ch_gz[a];
+        for (uint32_t b = a; b < nd; ++b) {
+            const uint32_t ib = lm->ch_col[b];
+            if (lm->prob.param[ib].fixed) {
+                continue;
+            }
+            const double v = u[packed_index(m, a, b)];
+            if (ia <= ib) {
+                h[(size_t)ia * n + ib] += v;
+            }
+            if (ib <= ia && a != b) {
+                h[(size_t)ib * n + ia] += v;
+            }
+        }
+        // Row a of Udv M (its nonzero columns), added at (ia, k) and at (k, ia).
+        for (uint32_t j = 0; j < nm; ++j) {
+            x[j] = 0.0;
+        }
+        for (uint32_t v = 0; v < nv; ++v) {
+            const double c = u[packed_index(m, a, nd + v)];
+            const double *mv = &mm[(size_t)v * STARCAL_LM_NMAX];
+            for (uint32_t j = 0; j < nm; ++j) {
+                x[j] += c * mv[mc[j]];
+            }
+        }
+        for (uint32_t j = 0; j < nm; ++j) {
+            const uint32_t k = mc[j];
+            if (k < ia) {
+                h[(size_t)k * n + ia] += x[j];
+            } else if (k > ia) {
+                h[(size_t)ia * n + k] += x[j];
+            } else {
+                h[(size_t)ia * n + ia] += 2.0 * x[j];
+            }
+        }
+    }
+    // T = Uvv M, then H += Mᵀ T (upper triangle) and g += Mᵀ gv, over M's nonzero
+    // columns (ascending, so k >= i is j >= the index of i).
+    double *t = lm->ch_t;
+    for (uint32_t v = 0; v < nv; ++v) {
+        double *tv = &t[(size_t)v * STARCAL_LM_NMAX];
+        for (uint32_t j = 0; j < nm; ++j) {
+            tv[j] = 0.0;
+        }
+        for (uint32_t w = 0; w < nv; ++w) {
+            const double c = (v <= w) ? u[packed_index(m, nd + v, nd + w)]
+                                      : u[packed_index(m, nd + w, nd + v)];
+            const double *mw = &mm[(size_t)w * STARCAL_LM_NMAX];
+            for (uint32_t j = 0; j < nm; ++j) {
+                tv[j] += c * mw[mc[j]];
+            }
+        }
+    }
+    for (uint32_t q = 0; q < nm; ++q) {
+        const uint32_t i = mc[q];
+        double *hrow = &h[(size_t)i * n];
+        for (uint32_t v = 0; v < nv; ++v) {
+            const double c = mm[(size_t)v * STARCAL_LM_NMAX + i];
+            lm->acc_g[i] += c * lm->ch_gz[nd + v];
+            const double *tv = &t[(size_t)v * STARCAL_LM_NMAX];
+            for (uint32_t j = q; j < nm; ++j) {
+                hrow[mc[j]] += c * tv[j];
+            }
+        }
+    }
+}
+
+// Open a run for block b: copy its chain matrix with the fixed and non-finite columns
+// zeroed (they never enter H or g), list its nonzero columns and clear the run's sums.
+static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
+{
+    const uint32_t n = lm->prob.n_params;
+    lm->ch_open = 1;
+    lm->ch_id = b->chain;
+    lm->ch_nd = b->nd;
+    lm->ch_nv = b->nv;
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        lm->ch_col[a] = b->jd_col[a];
+    }
+    lm->ch_nm = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        int nz = 0;
+        for (uint32_t v = 0; v < b->nv; ++v) {
+            const double x = b->chain_m[(size_t)v * STARCAL_LM_NMAX + k];
+            const double y = (lm->prob.param[k].fixed || !is_finite(x)) ? 0.0 : x;
+            lm->ch_m[v * STARCAL_LM_NMAX + k] = y;
+            nz |= (y != 0.0) ? 1 : 0;
+        }
+        if (nz) {
+            lm->ch_mcol[lm->ch_nm++] = k;
+        }
+    }
+    const uint32_t m = b->nd + b->nv;
+    for (uint32_t i = 0; i < (m * (m + 1u)) / 2u; ++i) {
+        lm->ch_u[i] = 0.0;
+    }
+    for (uint32_t i = 0; i < m; ++i) {
+        lm->ch_gz[i] = 0.0;
+    }
+}
+
+// Fold a factored block with weight w into the open run (a new run when its chain id or
+// direct columns differ from the open one's): U += w z zᵀ, gz += w z r over its rows
+// (z = [jd, jv]), both rows in one sweep of the packed triangle.
+static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
+{
+    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
+    int same = (lm->ch_open && lm->ch_id == b->chain && lm->ch_nd == b->nd &&
+                lm->ch_nv == b->nv) ? 1 : 0;
+    for (uint32_t a = 0; same && a < b->nd; ++a) {
+        same = (lm->ch_col[a] == b->jd_col[a]) ? 1 : 0;
+    }
+    if (!same) {
+        chain_flush(lm);
+        chain_open(lm, b);
+    }
+    const uint32_t nd = b->nd;
+    const uint32_t nv = b->nv;
+    const int two = (b->rows > 1u) ? 1 : 0;
+    const double *d0 = b->jd[0];
+    const double *d1 = two ? b->jd[1] : k_zero;
+    const double *v0 = b->jv[0];
+    const double *v1 = two ? b->jv[1] : k_zero;
+    const double wr0 = w * b->r[0];
+    const double wr1 = two ? w * b->r[1] : 0.0;
+    double *u = lm->ch_u;
+    double *gz = lm->ch_gz;
+    for (uint32_t i = 0; i < nd; ++i) {
+        const double a0 = w * d0[i];
+        const double a1 = w * d1[i];
+        gz[i] += d0[i] * wr0 + d1[i] * wr1;
+        for (uint32_t k = i; k < nd; ++k) {
+            *u++ += a0 * d0[k] + a1 * d1[k];
+        }
+        for (uint32_t k = 0; k < nv; ++k) {
+            *u++ += a0 * v0[k] + a1 * v1[k];
+        }
+    }
+    for (uint32_t i = 0; i < nv; ++i) {
+        const double a0 = w * v0[i];
+        const double a1 = w * v1[i];
+        gz[nd + i] += v0[i] * wr0 + v1[i] * wr1;
+        for (uint32_t k = i; k < nv; ++k) {
+            *u++ += a0 * v0[k] + a1 * v1[k];
+        }
+    }
+}
+
+// Shape checks of a factored block against the problem.
+static int fact_ok(const starcal_lm_t *lm, const starcal_lm_block_t *b)
+{
+    if (b->rows > STARCAL_LM_FACT_ROWS || b->nd > STARCAL_LM_FACT_DIRECT ||
+        b->nv > STARCAL_LM_FACT_CHAIN || (b->nv > 0 && b->chain_m == NULL)) {
+        return 0;
+    }
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        if (b->jd_col[a] >= lm->prob.n_params) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+starcal_status_t starcal_lm_block_densify(starcal_lm_block_t *b, uint32_t n_params)
+{
+    if (b == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (!b->factored) {
+        return STARCAL_OK;
+    }
+    if (n_params < 1 || n_params > STARCAL_LM_NMAX || b->rows > STARCAL_LM_FACT_ROWS ||
+        b->nd > STARCAL_LM_FACT_DIRECT || b->nv > STARCAL_LM_FACT_CHAIN) {
+        return STARCAL_ERR_RANGE;
+    }
+    if (b->nv > 0 && b->chain_m == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    for (uint32_t a = 0; a < b->nd; ++a) {
+        if (b->jd_col[a] >= n_params) {
+            return STARCAL_ERR_RANGE;
+        }
+    }
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        for (uint32_t k = 0; k < n_params; ++k) {
+            double x = 0.0;
+            for (uint32_t v = 0; v < b->nv; ++v) {
+                x += b->jv[r][v] * b->chain_m[(size_t)v * STARCAL_LM_NMAX + k];
+            }
+            b->j[r][k] = x;
+        }
+        for (uint32_t a = 0; a < b->nd; ++a) {
+            b->j[r][b->jd_col[a]] += b->jd[r][a];
+        }
+    }
+    b->factored = 0;
+    return STARCAL_OK;
+}
+
 // Fold one evaluated block (weights applied) into the accumulators.
 static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j)
 {
     const uint32_t n = lm->prob.n_params;
     const uint32_t nl = lm->prob.n_local;
-    double t2 = 0.0;
-    for (uint32_t r = 0; r < b->rows; ++r) {
-        t2 += b->r[r] * b->r[r];
-    }
+    const double t2 = block_sq(b);
     double w = 1.0;
     double rho = t2;
     robust(lm, t2, b->rows, &w, &rho);
@@ -250,7 +508,9 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     }
     double *h = (nl > 0) ? lm->grp_h : lm->acc_h;
     double *g = (nl > 0) ? lm->grp_g : lm->acc_g;
-    if (want_j) {
+    if (want_j && b->factored) {
+        chain_fold(lm, b, w);
+    } else if (want_j) {
         for (uint32_t r = 0; r < b->rows; ++r) {
             const double *jr = b->j[r];
             const double wr = w * b->r[r];
@@ -298,6 +558,7 @@ static void acc_finish(starcal_lm_t *lm, const double *x)
 {
     const uint32_t n = lm->prob.n_params;
     grp_close(lm);
+    chain_flush(lm);
     if (lm->prob.n_local == 0) {
         for (uint32_t i = 0; i < n; ++i) {
             for (uint32_t k = i + 1; k < n; ++k) {
@@ -339,12 +600,7 @@ static starcal_status_t solve_step(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     uint32_t idx[STARCAL_LM_NMAX];
-    uint32_t nf = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        if (!lm->prob.param[i].fixed) {
-            idx[nf++] = i;
-        }
-    }
+    const uint32_t nf = free_index(lm, idx);
     double dmax = 0.0;
     for (uint32_t a = 0; a < nf; ++a) {
         const double d = lm->hmat[idx[a] * n + idx[a]];
@@ -468,6 +724,8 @@ static void eval_done(starcal_lm_t *lm)
             return;
         }
         take_acc(lm);
+        const int had_j = !lm->first_no_j;
+        lm->first_no_j = 0;
         if (lm->pass == 0 && !lm->pass0_scaled) {
             lm->res.initial_cost = lm->cost;
             if (lm->opt.loss != STARCAL_LM_LOSS_NONE && lm->r2_at_x > 0.0) {
@@ -477,8 +735,22 @@ static void eval_done(starcal_lm_t *lm)
                 return;
             }
         }
+        if (!had_j) {
+            // The first sweep built no normal equations (see first_no_j): build them.
+            lm->phase = PH_EVAL;
+            lm->next_block = 0;
+            acc_reset(lm);
+            return;
+        }
         // MNT Alg. 3.16: mu0 = tau max(a_ii); with Marquardt scaling the factor is tau.
+        // A robust re-solve (pass > 0) starts at the previous pass's minimum, where that
+        // pass's final damping (when smaller) is the better start: from tau the damping
+        // only falls by 1/3 per step and the ill-conditioned directions need ~8 steps to
+        // open up again. This changes the path, not the minimum the pass converges to.
         lm->mu = lm->opt.initial_tau;
+        if (lm->pass > 0 && lm->mu_last > 0.0 && lm->mu_last < lm->mu) {
+            lm->mu = lm->mu_last;
+        }
         lm->nu = 2.0;
         lm->iter_in_pass = 0;
         if (grad_norm(lm) <= lm->opt.gradient_tol) {
@@ -520,8 +792,11 @@ static void eval_done(starcal_lm_t *lm)
         }
     } else {
         // A trial that does not decrease F: if the predicted decrease is itself at
-        // rounding level of F, we are at the minimum.
-        if (is_finite(fnew) && fabs(actual) <= 1e-15 * lm->cost && pred <= 1e-15 * lm->cost) {
+        // rounding level of F, we are at the minimum. The change |F(x+h) - F(x)| is then
+        // rounding noise of the sum over the blocks (measured up to 1.3e-13 F on 5,000
+        // blocks), bounded here by LM_COST_NOISE F.
+        if (is_finite(fnew) && fabs(actual) <= LM_COST_NOISE * lm->cost &&
+            pred <= 1e-15 * lm->cost) {
             finish_pass(lm, STARCAL_LM_STOP_COST);
             return;
         }
@@ -546,6 +821,7 @@ static void start_scale(starcal_lm_t *lm)
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
     lm->res.stop = why;
+    lm->mu_last = lm->mu;
     const int robust_on =
         (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
     if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED ||
@@ -609,12 +885,7 @@ static void finalize(starcal_lm_t *lm)
     starcal_lm_result_t *res = &lm->res;
     const uint32_t n = lm->prob.n_params;
     uint32_t idx[STARCAL_LM_NMAX];
-    uint32_t nf = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        if (!lm->prob.param[i].fixed) {
-            idx[nf++] = i;
-        }
-    }
+    const uint32_t nf = free_index(lm, idx);
     memcpy(res->x, lm->x, sizeof(double) * n);
     res->final_cost = lm->cost;
     res->passes = lm->pass;
@@ -747,17 +1018,25 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             continue;
         }
         --budget;
-        const int want_j = (lm->phase == PH_EVAL) ? 1 : 0;
+        const int want_j = (lm->phase == PH_EVAL && !lm->first_no_j) ? 1 : 0;
         const double *xe = (lm->phase == PH_EVAL) ? lm->xt : lm->x;
         lm->blk.rows = 0;
         lm->blk.group = 0;
-        const starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
+        lm->blk.factored = 0;
+        starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
+        starcal_lm_block_t *blk = &lm->blk;
+        if (st >= 0 && want_j && blk->factored && blk->rows > 0) {
+            if (!fact_ok(lm, blk)) {
+                st = STARCAL_ERR_RANGE;
+            } else if (lm->prob.n_local > 0) {
+                st = starcal_lm_block_densify(blk, lm->prob.n_params);
+            }
+        }
         if (st < 0) {
             lm->res.stop = STARCAL_LM_STOP_FAILED;
             finalize(lm);
             return st;
         }
-        starcal_lm_block_t *blk = &lm->blk;
         if (blk->rows == 0 || blk->rows > STARCAL_LM_MAX_BLOCK_ROWS) {
             continue;
         }
@@ -771,8 +1050,26 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             continue;
         }
         if (lm->phase == PH_EVAL) {
-            // Zero the columns of fixed parameters so they never enter H or g.
-            for (uint32_t r = 0; r < blk->rows; ++r) {
+            // Zero the columns of fixed parameters so they never enter H or g (a factored
+            // block's fixed columns are skipped when its run is added, and its entries
+            // are checked one by one only when their sum is not finite).
+            for (uint32_t r = 0; want_j && r < blk->rows; ++r) {
+                if (blk->factored) {
+                    double sum = 0.0;
+                    for (uint32_t a = 0; a < blk->nd; ++a) {
+                        sum += blk->jd[r][a];
+                    }
+                    for (uint32_t v = 0; v < blk->nv; ++v) {
+                        sum += blk->jv[r][v];
+                    }
+                    for (uint32_t a = 0; !is_finite(sum) && a < blk->nd; ++a) {
+                        blk->jd[r][a] = is_finite(blk->jd[r][a]) ? blk->jd[r][a] : 0.0;
+                    }
+                    for (uint32_t v = 0; !is_finite(sum) && v < blk->nv; ++v) {
+                        blk->jv[r][v] = is_finite(blk->jv[r][v]) ? blk->jv[r][v] : 0.0;
+                    }
+                    continue;
+                }
                 for (uint32_t i = 0; i < lm->prob.n_params; ++i) {
                     if (lm->prob.param[i].fixed || !is_finite(blk->j[r][i])) {
                         blk->j[r][i] = 0.0;
@@ -794,10 +1091,7 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
                 ++lm->hist_count;
             }
         } else {
-            double t2 = 0.0;
-            for (uint32_t r = 0; r < blk->rows; ++r) {
-                t2 += blk->r[r] * blk->r[r];
-            }
+            const double t2 = block_sq(blk);
             const double lim = lm->opt.reject_sigma * lm->scale;
             if (t2 > lim * lim * (double)blk->rows) {
                 bit_set(lm->rejected, b);
