@@ -49,11 +49,12 @@ endforeach()
 
 # Test-command budget (issue #2: the README's test command within 20 minutes on two
 # cores). Under ASan+UBSan (host-debug) these statistics-heavy tests take 65-170 s each
-# (3-13x their release time); the release build runs them in the default set, and the
-# sanitizers keep covering the same code through the unit, robustness and fuzz tests.
-# In host-debug they are in the long set: ctest --test-dir build/host-debug -L long.
+# (3-13x their release time; test_apparent_cli 146 s against 18 s); the release build
+# runs them in the default set, and the sanitizers keep covering the same code through
+# the unit, robustness and fuzz tests. In host-debug they are in the long set:
+# ctest --test-dir build/host-debug -L long.
 include(StarcalTestLabels)
 if(STARCAL_SANITIZE)
   starcal_label_long(test_real_calibrate test_calibrate_cli test_centroid_stats
-                     test_catalog_hip2 test_calib_ceres test_sim_gyro)
+                     test_catalog_hip2 test_calib_ceres test_sim_gyro test_apparent_cli)
 endif()
