@@ -497,7 +497,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     *ch = cp;
     double s[3];
     starcal_m3_mulv(CM3(cp->ck), u, s);
-    double jsw[2][3];
+    double jsw[2][3] = {{0.0}}; // written by obs_residual when jv is wanted
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
     }
@@ -581,8 +581,8 @@ static starcal_status_t lab_obs(const starcal_calib_t *c, const prep_t *p, uint3
     starcal_m3_mul(CM3(p->c_sg), CM3(ctl), cst);
     double s[3];
     starcal_m3_mulv(CM3(cst), ul, s);
-    double jp[2][7];
-    double jsw[2][3];
+    double jp[2][7] = {{0.0}}; // written by obs_residual when wanted
+    double jsw[2][3] = {{0.0}};
     const int want = (jslot != NULL);
     if (obs_residual(c, &p->cam, o, s, r, want ? jp : NULL, want ? jsw : NULL) != 0) {
         return 1;
@@ -632,8 +632,8 @@ static starcal_status_t ba_obs(const starcal_calib_t *c, const prep_t *p, uint32
     starcal_q_to_m3(q_si, r3);
     double s[3];
     starcal_m3_mulv(CM3(r3), u, s);
-    double jp[2][7];
-    double jsw[2][3];
+    double jp[2][7] = {{0.0}}; // written by obs_residual when wanted
+    double jsw[2][3] = {{0.0}};
     const int want = (jslot != NULL);
     if (obs_residual(c, &p->cam, o, s, r, want ? jp : NULL, want ? jsw : NULL) != 0) {
         return 1;
