@@ -20,15 +20,25 @@ mkdir -p "$(dirname "$OUT")"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# Measured high-water marks: run each firmware unit test once (a few seconds in total).
+# Measured high-water marks of each firmware unit test: read from the M7 ctest run's log
+# when it has them (scripts/test.sh runs ctest first), else run the image once under QEMU.
 : >"$tmp/hw.txt"
+ctest_log="$M7/Testing/Temporary/LastTest.log"
 for src in tests/*/test_*.c; do
-  elf="$M7/tests/firmware/fw_$(basename "$src" .c).elf"
+  name="fw_$(basename "$src" .c)"
+  elf="$M7/tests/firmware/$name.elf"
   [ -f "$elf" ] || continue
-  line=$(timeout 120 qemu-system-arm -M mps2-an500 -nographic -monitor none \
-    -semihosting-config enable=on,target=native -kernel "$elf" 2>/dev/null |
-    grep 'stack high-water' || true)
-  echo "$(basename "$elf" .elf) ${line:-no reading (test did not finish)}" >>"$tmp/hw.txt"
+  line=""
+  if [ -f "$ctest_log" ]; then
+    line=$(awk -v t="$name" '/ Testing: /{cur=$NF} cur==t && /stack high-water/{print; exit}' \
+      "$ctest_log")
+  fi
+  if [ -z "$line" ]; then
+    line=$(timeout 120 qemu-system-arm -M mps2-an500 -nographic -monitor none \
+      -semihosting-config enable=on,target=native -kernel "$elf" 2>/dev/null |
+      grep 'stack high-water' || true)
+  fi
+  echo "$name ${line:-no reading (test did not finish)}" >>"$tmp/hw.txt"
 done
 
 python3 - "$M7" "$M4F" "$OUT" "$tmp/hw.txt" "$0 $*" <<'PY'
