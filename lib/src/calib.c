@@ -2062,6 +2062,20 @@ static void build_result(starcal_calib_t *c)
 #define CALIB_NOINLINE
 #endif
 
+// Enter PH_POST: per-frame statistics and the gyro-consistency sums start from zero.
+static void begin_post(starcal_calib_t *c)
+{
+    c->phase = PH_POST;
+    c->cursor = 0;
+    memset(c->post, 0, sizeof c->post);
+    memset(c->gyro_p, 0, sizeof c->gyro_p);
+    memset(c->gyro_q, 0, sizeof c->gyro_q);
+    memset(c->gyro_r, 0, sizeof c->gyro_r);
+    memset(c->gyro_d, 0, sizeof c->gyro_d);
+    memset(c->mwork, 0, sizeof c->mwork);
+    c->gyro_sdt = 0.0;
+}
+
 // MAP refinement from the plain solution, with its rejected star images.
 static CALIB_NOINLINE starcal_status_t map_begin(starcal_calib_t *c)
 {
@@ -2163,15 +2177,7 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
             c->phase = PH_MAP;
             return STARCAL_IN_PROGRESS;
         }
-        c->phase = PH_POST;
-        c->cursor = 0;
-        memset(c->post, 0, sizeof c->post);
-        memset(c->gyro_p, 0, sizeof c->gyro_p);
-        memset(c->gyro_q, 0, sizeof c->gyro_q);
-        memset(c->gyro_r, 0, sizeof c->gyro_r);
-        memset(c->gyro_d, 0, sizeof c->gyro_d);
-        memset(c->mwork, 0, sizeof c->mwork);
-        c->gyro_sdt = 0.0;
+        begin_post(c);
         return STARCAL_IN_PROGRESS;
     }
     if (c->phase == PH_MAP) {
@@ -2183,15 +2189,7 @@ starcal_status_t starcal_calib_step(starcal_calib_t *c, uint32_t max_obs)
             c->state = ST_IDLE;
             return st;
         }
-        c->phase = PH_POST;
-        c->cursor = 0;
-        memset(c->post, 0, sizeof c->post);
-        memset(c->gyro_p, 0, sizeof c->gyro_p);
-        memset(c->gyro_q, 0, sizeof c->gyro_q);
-        memset(c->gyro_r, 0, sizeof c->gyro_r);
-        memset(c->gyro_d, 0, sizeof c->gyro_d);
-        memset(c->mwork, 0, sizeof c->mwork);
-        c->gyro_sdt = 0.0;
+        begin_post(c);
         c->prep_gen = 0;
         ((fcache_t *)(void *)c->fcache_store)->gen = 0;
         return STARCAL_IN_PROGRESS;
