@@ -116,9 +116,13 @@ typedef struct starcal_identify_config {
                                     default 0.3 (sensor.json centroid_sigma_px when given) */
     double focal_tol_rel;      /**< bound on |f_true/f - 1|, [0, 0.05]; default 0.01 */
     double pp_tol_px;          /**< bound on the principal point error per axis [px],
-                                    [0, 200]; default 20 */
+                                    [0, 200]; default a 0.129 mm detector shift:
+                                    20 px x 6.45 um / pitch (20 on the reference sensor) */
     double distortion_tol_px;  /**< bound on the distortion displacement at the detector
-                                    corners [px], [0, 50]; default 5 */
+                                    corners [px], [0, 50]; default a third-order radial
+                                    distortion k1 = 0.207 (Delta r / r = k1 tan^2 theta):
+                                    5 r_max^3 / f_px^2 over the reference sensor's
+                                    (5 px on it, 0.8 px at 6 deg, 15 px at 27 deg field) */
     double model_floor_px;     /**< residual left after the local camera fit that the model
                                     cannot absorb [px], [0, 5]; default 0.1 */
     double gate_sigma;         /**< tight gate radius in units of the per-axis residual

@@ -41,6 +41,30 @@ static double clampd(double x, double lo, double hi)
     return (x < lo) ? lo : ((x > hi) ? hi : x);
 }
 
+// The sensor the disturbance bounds are stated for (the lis preset): 1024 x 1024
+// px of 6.45 um, f = 25.5 mm, principal point at the detector centre; on it the principal
+// point is off by up to 20 px and the distortion moves the corners by up to 5 px.
+#define REF_SENSOR_PX 1024
+#define REF_PITCH_MM 0.00645
+#define REF_F_MM 25.5
+#define REF_PP_TOL_PX 20.0
+#define REF_DISTORTION_TOL_PX 5.0
+
+// Distance from (cx, cy) to the farthest detector corner [px].
+static double corner_radius_px(uint32_t width_px, uint32_t height_px, double cx, double cy)
+{
+    const double w = (double)width_px - 1.0;
+    const double h = (double)height_px - 1.0;
+    double r_max = 0.0;
+    for (int c = 0; c < 4; ++c) {
+        const double du = ((c & 1) ? w : 0.0) - cx;
+        const double dv = ((c & 2) ? h : 0.0) - cy;
+        const double r = sqrt(du * du + dv * dv);
+        r_max = (r > r_max) ? r : r_max;
+    }
+    return r_max;
+}
+
 starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
                                                  const starcal_camera_t *camera)
 {
@@ -51,8 +75,32 @@ starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
     cfg->camera = *camera;
     cfg->centroid_sigma_px = 0.3;
     cfg->focal_tol_rel = 0.01;
-    cfg->pp_tol_px = 20.0;
-    cfg->distortion_tol_px = 5.0;
+    // The reference sensor's bounds carried over to this sensor by their physics
+    // (docs/identify.md, "Tolerances"). The principal point error is a mechanical shift of
+    // the detector against the lens axis, 20 px x 6.45 um = 0.129 mm: it scales with the
+    // pixel pitch. The distortion bound is a fraction of the corner radius, 5 px of the
+    // reference's 723.4 px (0.69 %, at its corner field angle of 10.4 deg); a lens whose
+    // corner sees a smaller field angle gets the third-order (Seidel) law's smaller
+    // fraction, Delta r / r proportional to tan^2(theta): 0.8 px on a 6 deg lens. On the
+    // reference sensor every ratio is exactly 1 (20 px, 5 px).
+    const double pitch_mm = 0.5 * (camera->pu_mm + camera->pv_mm);
+    const double ref_c = 0.5 * ((double)REF_SENSOR_PX - 1.0);
+    const double ref_tan = corner_radius_px(REF_SENSOR_PX, REF_SENSOR_PX, ref_c, ref_c) /
+                           (REF_F_MM / REF_PITCH_MM);
+    const double ref_r = corner_radius_px(REF_SENSOR_PX, REF_SENSOR_PX, ref_c, ref_c);
+    if (pitch_mm > 0.0 && camera->p.f_mm > 0.0 && camera->width_px > 1 && camera->height_px > 1) {
+        const double r = corner_radius_px(camera->width_px, camera->height_px, camera->p.cx,
+                                          camera->p.cy);
+        const double tan_ratio = (r / (camera->p.f_mm / pitch_mm)) / ref_tan;
+        const double seidel = (tan_ratio < 1.0) ? tan_ratio * tan_ratio : 1.0;
+        cfg->pp_tol_px = clampd(REF_PP_TOL_PX * (REF_PITCH_MM / pitch_mm), 0.0, 200.0);
+        cfg->distortion_tol_px =
+            clampd(REF_DISTORTION_TOL_PX * (r / ref_r) * seidel, 0.0, 50.0);
+    } else {
+        // Not a valid camera (starcal_identify_init rejects it): the reference values.
+        cfg->pp_tol_px = REF_PP_TOL_PX;
+        cfg->distortion_tol_px = REF_DISTORTION_TOL_PX;
+    }
     cfg->model_floor_px = 0.1;
     cfg->gate_sigma = 4.0;
     cfg->ambiguity_factor = 2.0;

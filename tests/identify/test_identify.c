@@ -40,6 +40,8 @@
 #define NOISE_PX 0.3
 #define N_FALSE 5
 #define P_MISS 0.3
+#define REF_PP_SHIFT_MM (20.0 * 0.00645) // the 20 px on the reference sensor
+#define TOL_DEFAULT_REL 1e-9             // derived defaults vs their expectation
 
 typedef struct {
     double u[SKY_STARS][3];
@@ -699,6 +701,74 @@ static void test_bad_inputs(void **state)
     (void)check_no_wrong(&g_frame, &g_res);
 }
 
+// Corner displacement [px] of a pure cubic radial distortion k1 (q1 = k1 / f^2, CONVENTIONS
+// §4) on camera `c`: the farthest corner's undistorted point projected with and without it.
+static double cubic_corner_shift_px(const starcal_camera_t *c, double k1)
+{
+    const double w = (double)c->width_px - 1.0;
+    const double h = (double)c->height_px - 1.0;
+    const double du = (c->p.cx > 0.5 * w) ? -c->p.cx : w - c->p.cx;
+    const double dv = (c->p.cy > 0.5 * h) ? -c->p.cy : h - c->p.cy;
+    const double s[3] = {du * c->pu_mm, dv * c->pv_mm, c->p.f_mm};
+    starcal_camera_params_t p = c->p;
+    p.q1 = k1 / (c->p.f_mm * c->p.f_mm);
+    starcal_camera_t dist;
+    assert_int_equal(starcal_camera_init(&dist, c->width_px, c->height_px, c->pu_mm, c->pv_mm, &p),
+                     STARCAL_OK);
+    double a[2];
+    double b[2];
+    assert_int_equal(starcal_camera_project(c, s, a, NULL, NULL), STARCAL_OK);
+    assert_int_equal(starcal_camera_project(&dist, s, b, NULL, NULL), STARCAL_OK);
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]));
+}
+
+// The default tolerances follow the sensor (docs/identify.md, "Tolerances"): exactly the
+// issue's 20 px and 5 px on the reference sensor; elsewhere a 0.129 mm detector shift, and
+// the reference's corner distortion fraction, reduced by the third-order law on a lens
+// whose corner field angle is smaller.
+static void test_default_tolerances_follow_sensor(void **state)
+{
+    (void)state;
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    assert_true(cfg.pp_tol_px == 20.0);        // bit for bit: the lis preset is unchanged
+    assert_true(cfg.distortion_tol_px == 5.0);
+    assert_true(cfg.focal_tol_rel == 0.01);
+    const double ref_r = sqrt(2.0) * 511.5;
+    // The k1 that moves the reference corner by 5 px (measured through the camera model).
+    const double k1_ref = 5.0 / cubic_corner_shift_px(&nom, 1.0);
+    // A 6 deg lens (1392 x 1040, 4.65 um, 61 mm) and a 27 deg one (1280 x 960, 12.45 mm).
+    const struct {
+        uint32_t w, h;
+        double f_mm;
+        int narrow;
+    } cams[] = {{1392, 1040, 61.0, 1}, {1280, 960, 12.4549, 0}};
+    for (size_t i = 0; i < sizeof cams / sizeof cams[0]; ++i) {
+        const starcal_camera_params_t p = {0.5 * (cams[i].w - 1.0), 0.5 * (cams[i].h - 1.0),
+                                           cams[i].f_mm, 0.0, 0.0, 0.0, 0.0};
+        starcal_camera_t c;
+        assert_int_equal(starcal_camera_init(&c, cams[i].w, cams[i].h, 0.00465, 0.00465, &p),
+                         STARCAL_OK);
+        assert_int_equal(starcal_identify_config_default(&cfg, &c), STARCAL_OK);
+        SC_ASSERT_NEAR(cfg.pp_tol_px * 0.00465, REF_PP_SHIFT_MM, TOL_DEFAULT_REL * REF_PP_SHIFT_MM);
+        const double r = 0.5 * sqrt((cams[i].w - 1.0) * (cams[i].w - 1.0) +
+                                    (cams[i].h - 1.0) * (cams[i].h - 1.0));
+        const double expect = cams[i].narrow ? cubic_corner_shift_px(&c, k1_ref)
+                                             : 5.0 * r / ref_r;
+        SC_ASSERT_NEAR(cfg.distortion_tol_px, expect, TOL_DEFAULT_REL * expect);
+        if (cams[i].narrow) {
+            assert_true(cfg.distortion_tol_px < 1.0); // 0.8 px: far tighter pair windows
+        } else {
+            assert_true(cubic_corner_shift_px(&c, k1_ref) > cfg.distortion_tol_px);
+        }
+        const starcal_identify_sky_t sky = sky_view();
+        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    }
+    init_default();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -707,6 +777,7 @@ int main(void)
         cmocka_unit_test(test_no_solution_cases),
         cmocka_unit_test(test_false_spot_on_missing_star),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_default_tolerances_follow_sensor),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
