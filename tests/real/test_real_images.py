@@ -46,6 +46,22 @@ DATASETS = ["granasat", "openstartracker_feb16", "openstartracker_may8_0.1sec_ga
 # is configured off, as a user would for such data. Deciding that from the candidate's own
 # matches was tried and admitted a wrong solution in lis10k (benchmarks/real/RESULTS.md).
 ID_OPTIONS = {"openstartracker_feb16": ["--photometric-tol-mag", "0"]}
+# Reference frames whose WCS does not fit the stars (benchmarks/real/RESULTS.md). Not an
+# exclusion: for each, the test checks that the WCS misses the catalogue positions of our
+# matched stars by a median above WCS_UNUSABLE_MIN_PX while the dataset's other reference
+# frames' WCS hit theirs within WCS_USABLE_MAX_PX, and that the camera fitted to those other
+# frames explains every match of this frame with its attitude alone (3 parameters) within
+# CAMERA_EXPLAINS_MAX_PX; the attitude goal is then checked against the attitude the
+# correct identification gives with the same camera (Wahba fit of the sensor.json pinhole
+# directions of the spots to the Hipparcos-2 directions of their stars). granasat frame 13
+# (vega): its WCS rests on 22 matched stars (the source's count) and has CRPIX at (1034, 530),
+# near the right edge; it misses by up to 32 px in the left half (extrapolated SIP terms).
+REF_WCS_UNUSABLE = {("granasat", 13)}
+WCS_UNUSABLE_MIN_PX = 5.0     # median WCS-minus-catalogue offset that makes a reference unusable
+WCS_USABLE_MAX_PX = 1.0       # ... and that the same dataset's usable references stay below
+CAMERA_EXPLAINS_MAX_PX = 1.0  # largest residual of a frame's matches, attitude-only fit
+CAMERA_FIT_ITERS = 30         # Gauss-Newton iterations (converges in < 10)
+HIP2_ENV = "STARCAL_HIP2_DAT" # Hipparcos-2 (ESA I/311) for the catalogue directions
 
 failures = []
 
@@ -163,6 +179,146 @@ def geometry_cov(dirs, sigma_px, f_px):
     return np.linalg.inv(info)
 
 
+def hip2_directions(hips, epoch_jyear):
+    """Unit vectors (ICRS) of Hipparcos-2 stars at epoch_jyear: hip2.dat columns RArad,
+    DErad (J1991.25), pmRA (mu_alpha*, mas/yr), pmDE, propagated linearly (parallax and
+    radial velocity neglected: < 0.1" over 30 years for these stars, 77"/px)."""
+    path = os.environ.get(HIP2_ENV, "")
+    if not path or not os.path.exists(path):
+        return None
+    out = {}
+    mas = math.pi / (180.0 * 3600e3)
+    dt = epoch_jyear - 1991.25
+    with open(path) as f:
+        for line in f:
+            h = int(line[0:6])
+            if h in hips:
+                ra, de = float(line[15:28]), float(line[29:42])
+                de2 = de + float(line[60:68]) * mas * dt
+                ra2 = ra + float(line[51:59]) * mas * dt / math.cos(de)
+                out[h] = np.array([math.cos(de2) * math.cos(ra2), math.cos(de2) * math.sin(ra2),
+                                   math.sin(de2)])
+    return out
+
+
+def rotvec(w):
+    """Rodrigues: rotation matrix exp([w x])."""
+    th = float(np.linalg.norm(w))
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-15:
+        return np.eye(3) + k
+    return np.eye(3) + math.sin(th) / th * k + (1.0 - math.cos(th)) / th ** 2 * k @ k
+
+
+def project_radial(c_si, r_i, cam):
+    """Pixels of catalogue directions r_i through C_SI and a radial camera (f, cx, cy, k1,
+    k2) [px]: x = f xb (1 + k1 rho^2 + k2 rho^4) + cx with xb, yb the gnomonic coordinates
+    (CONVENTIONS §4 with q1 = k1/f^2, q2 = k2/f^4, no tangential terms)."""
+    f, cx, cy, k1, k2 = cam
+    s = r_i @ c_si.T
+    x, y = s[:, 0] / s[:, 2], s[:, 1] / s[:, 2]
+    rho2 = x * x + y * y
+    g = 1.0 + k1 * rho2 + k2 * rho2 * rho2
+    return np.stack([f * x * g + cx, f * y * g + cy], axis=1)
+
+
+def fit_radial_camera(frames, sensor, cam0, fit_camera):
+    """Gauss-Newton (forward-difference Jacobian) of per-frame attitudes (rotation vectors
+    about the pinhole Wahba start) and, with fit_camera, one shared radial camera, to the
+    matched pixels. frames: list of (uv [n, 2], r_i [n, 3]). Returns (camera, RMS px of
+    |residual|, largest |residual| px)."""
+    starts = [wahba_svd(np.array([unproject_pinhole(u, v, sensor) for u, v in uv]), r)
+              for uv, r in frames]
+    nf = len(frames)
+
+    def resid(p):
+        cam = p[3 * nf:] if fit_camera else cam0
+        return np.concatenate([(project_radial(rotvec(p[3 * i:3 * i + 3]) @ starts[i], r, cam)
+                                - uv).ravel() for i, (uv, r) in enumerate(frames)])
+
+    p = np.concatenate([np.zeros(3 * nf), np.array(cam0, float) if fit_camera else []])
+    for _ in range(CAMERA_FIT_ITERS):
+        e = resid(p)
+        jac = np.zeros((e.size, p.size))
+        for j in range(p.size):
+            h = 1e-7 * max(1.0, abs(p[j]))
+            q = p.copy()
+            q[j] += h
+            jac[:, j] = (resid(q) - e) / h
+        dp = np.linalg.lstsq(jac, -e, rcond=None)[0]
+        p = p + dp
+        if np.max(np.abs(dp)) < 1e-10:
+            break
+    e = resid(p).reshape(-1, 2)
+    n = np.hypot(e[:, 0], e[:, 1])
+    return (p[3 * nf:] if fit_camera else np.array(cam0, float)), math.sqrt(float(np.mean(n * n))), float(n.max())
+
+
+def wcs_catalog_offset_px(wcs, uv, r_i, scale_arcsec_px):
+    """Angles between the WCS directions of pixels uv and the catalogue directions r_i, in
+    px of the WCS scale."""
+    d = wcs_pix_to_dir(wcs, uv[:, 0], uv[:, 1])
+    return np.degrees(np.arccos(np.clip(np.sum(d * r_i, axis=1), -1.0, 1.0))) * 3600.0 / scale_arcsec_px
+
+
+def unusable_reference(name, ds, sensor, refs, fr, matches):
+    """The checks of REF_WCS_UNUSABLE (above) for frame fr. Returns the reference attitude
+    q_SI to check the goal against (the correct identification with the sensor.json
+    camera), or None when a check fails."""
+    def frame_data(k):
+        rows = [m for m in matches if int(m["frame"]) == k]
+        return (np.array([(float(m["u_px"]), float(m["v_px"])) for m in rows]),
+                [int(m["hip"]) for m in rows])
+    others = [int(r["frame"]) for r in refs
+              if int(r["frame"]) != fr and (name, int(r["frame"])) not in REF_WCS_UNUSABLE]
+    data = {k: frame_data(k) for k in [fr] + others}
+    hips = {h for _, hs in data.values() for h in hs}
+    dirs = hip2_directions(hips, float(sensor["catalog_epoch_jyear"]))
+    if dirs is None or any(h not in dirs for h in hips):
+        check_id(False, f"{name}: frame {fr}: Hipparcos-2 directions of its matched stars "
+                 f"(env {HIP2_ENV} = hip2.dat)")
+        return None
+    by_frame = {int(r["frame"]): r for r in refs}
+    ok = True
+    fits = []
+    for k in [fr] + others:
+        uv, hs = data[k]
+        r_i = np.array([dirs[h] for h in hs])
+        ref = by_frame[k]
+        off = wcs_catalog_offset_px(read_wcs(os.path.join(ds, ref["wcs_file"])), uv, r_i,
+                                    float(ref["scale_arcsec_px"]))
+        med = float(np.median(off)) if len(off) else float("nan")
+        good = med >= WCS_UNUSABLE_MIN_PX if k == fr else med <= WCS_USABLE_MAX_PX
+        check_id(good, f"{name}: frame {k} reference WCS minus catalogue at our {len(off)} "
+                 f"matched stars: median {med:.2f} px, max {float(np.max(off)):.2f} px "
+                 + (f"(unusable: >= {WCS_UNUSABLE_MIN_PX} px)" if k == fr
+                    else f"(usable: <= {WCS_USABLE_MAX_PX} px)"))
+        ok = ok and good
+        if k != fr:
+            fits.append((uv, r_i))
+    if not fits:
+        check_id(False, f"{name}: frame {fr}: no usable reference frame to fit the camera on")
+        return None
+    f_px = sensor["camera"]["f_mm"] / (0.5 * sum(sensor["pitch_mm"]))
+    cam0 = [f_px, sensor["camera"]["cx"], sensor["camera"]["cy"], 0.0, 0.0]
+    cam, rms, mx = fit_radial_camera(fits, sensor, cam0, True)
+    uv, hs = data[fr]
+    r_i = np.array([dirs[h] for h in hs])
+    _, rms13, mx13 = fit_radial_camera([(uv, r_i)], sensor, list(cam), False)
+    _, rms_own, mx_own = fit_radial_camera([(uv, r_i)], sensor, cam0, True)
+    print(f"info: {name}: camera of frames {others} (our matches, Hipparcos-2): f {cam[0]:.1f} px, "
+          f"c ({cam[1]:.1f}, {cam[2]:.1f}), k1 {cam[3]:.4f}, k2 {cam[4]:.3f}, RMS {rms:.3f} px, "
+          f"max {mx:.3f} px; frame {fr} with its own camera: RMS {rms_own:.3f} px, max {mx_own:.3f} px")
+    good = mx13 <= CAMERA_EXPLAINS_MAX_PX
+    check_id(good, f"{name}: frame {fr}: the camera of frames {others} explains all {len(hs)} "
+             f"matches with the attitude alone: RMS {rms13:.3f} px, max {mx13:.3f} px "
+             f"(<= {CAMERA_EXPLAINS_MAX_PX} px)")
+    if not (ok and good):
+        return None
+    b_s = np.array([unproject_pinhole(u, v, sensor) for u, v in uv])
+    return q_from_rot(wahba_svd(b_s, r_i))
+
+
 def check_identify(name, ds, work, exe):
     sensor = json.load(open(os.path.join(ds, "sensor.json")))
     pitch = 0.5 * (sensor["pitch_mm"][0] + sensor["pitch_mm"][1])
@@ -205,6 +361,16 @@ def check_identify(name, ds, work, exe):
         # the goal is checked on the like-for-like one.
         wcs = read_wcs(os.path.join(ds, ref["wcs_file"]))
         q_ref = q_from_rot(wahba_svd(np.array(dirs), wcs_pix_to_dir(wcs, uv[:, 0], uv[:, 1])))
+        ref_what = "the reference WCS (same spots, same camera)"
+        if (name, fr) in REF_WCS_UNUSABLE:
+            if not COUNT_IDENTIFY:
+                print(f"info: {name}: frame {fr}: reference WCS unusable (checked in MODE identify)")
+                continue
+            q_ref = unusable_reference(name, ds, sensor, refs, fr, matches)
+            if q_ref is None:
+                continue
+            ref_what = ("the correct identification with the same camera (Hipparcos-2; the "
+                        "reference WCS is unusable here)")
         # The frame's geometry: its matched stars with the reference fit's residual as the
         # per-axis noise (the reference is itself a fit at that level).
         # granasat's reference has no residual (no matched list): REF_SIGMA_UNKNOWN_PX.
@@ -222,11 +388,12 @@ def check_identify(name, ds, work, exe):
         n_ok += res["wcs"][0]
         n_ok_csv += res["csv"][0]
         check_id(res["wcs"][0], f"{name}: frame {fr} n_matched {a['n_matched']} attitude error "
-                 f"vs the reference WCS (same spots, same camera) {res['wcs'][1]}")
+                 f"vs {ref_what} {res['wcs'][1]}")
         print(f"info {'ok' if res['csv'][0] else 'FAIL'}: {name}: frame {fr} vs reference.csv "
               f"q_SI {res['csv'][1]}")
     print(f"RESULT identify {name}: {n_ok}/{len(refs)} reference frames identified within "
-          f"max(1', 5 sigma) of the reference WCS ({n_ok_csv}/{len(refs)} of reference.csv's "
+          f"max(1', 5 sigma) of the reference WCS, or where it is checked unusable of the correct "
+          f"identification ({n_ok_csv}/{len(refs)} of reference.csv's "
           f"q_SI); {sum(1 for r in atts.values() if r['status'] == 'ok')}/"
           f"{len(atts)} frames solved in all")
     return copy

@@ -4,7 +4,8 @@
 #  test_real_identify: lost-in-space on every reference frame with the attitude within
 #    max(1', 5 sigma) of the reference WCS like for like (its directions of the same
 #    spots, fitted with the sensor.json camera; issue #9; not all frames meet it yet, see
-#    benchmarks/real/RESULTS.md), label "long" so the default set stays green.
+#    benchmarks/real/RESULTS.md; a reference WCS that does not fit the stars is checked to
+#    be so, with numbers), label "long" so the default set stays green.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 add_executable(real_png_to_tiff16 ${CMAKE_CURRENT_LIST_DIR}/real_png_to_tiff16.cpp)
@@ -31,4 +32,7 @@ add_test(NAME test_real_identify
           identify)
 set_tests_properties(test_real_calibrate test_real_calibrate_feb16 PROPERTIES
   LABELS "cli;real;integration" TIMEOUT 900)
-set_tests_properties(test_real_identify PROPERTIES LABELS "cli;real;integration;long" TIMEOUT 900)
+# test_real_identify reads Hipparcos-2 (the file catalog_gen builds from) for the stars of
+# reference frames whose WCS is checked unusable (REF_WCS_UNUSABLE in the script).
+set_tests_properties(test_real_identify PROPERTIES LABELS "cli;real;integration;long" TIMEOUT 900
+  ENVIRONMENT "STARCAL_HIP2_DAT=${STARCAL_HIP2_DAT}")
