@@ -29,6 +29,9 @@
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
+// Leave-one-out: a match whose linearised chi-square or prediction width lies within this
+// factor of its threshold is re-judged by the exact nonlinear refit (loo_worst).
+#define LOO_BAND 2.0
 // Largest loose gate used in matching, as a fraction of the smaller detector side: a gate
 // wider than this cannot tell spots apart and the candidate is matched star by star only
 // where unambiguous.
@@ -575,10 +578,10 @@ static double match_rms_px(const starcal_identify_t *ctx)
     return (n > 0) ? sqrt(s / (2.0 * (double)n)) : 0.0;
 }
 
-// Leave-one-out check of every match: refit without it (from the full fit) and test its
-// residual against the prediction covariance J H^-1 J^T + sigma^2 E with the chi-square
-// gate gate_sigma^2. Returns the field index of the worst failing match, or n_field if
-// all pass; *ok = 0 if a fit failed.
+// Leave-one-out check of every match: its residual is tested against the prediction
+// covariance C = J H_{-k}^-1 J^T + sigma^2 E of the model fitted without it, with the
+// chi-square gate gate_sigma^2. Returns the field index of the worst failing match, or
+// n_field if all pass; *ok = 0 if the normal matrix is not positive definite.
 // With width_bound, while the matches hold fewer residual components than twice the
 // fit's parameters (n < NPAR), *wide is the match whose prediction is widest if that is
 // wider than the ambiguity radius (largest eigenvalue of C above (ambiguity_factor
@@ -589,42 +592,75 @@ static double match_rms_px(const starcal_identify_t *ctx)
 // (paper_sample: 10 of 5672 true spots), at the wrong-pair risk of docs/identify.md.
 static uint32_t count_matches(const starcal_identify_t *ctx);
 
-static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wide, int *ok)
+// Linear leave-one-out of match k from ONE factorisation at the full (converged, plain
+// least-squares) solution. With hl the Cholesky factor of the prior-including normal
+// matrix H, J_k the 2 x NPAR Jacobian of match k, W = E / s2 and A = J_k H^-1 J_k^T
+// (2x2), deleting the match gives H_{-k} = H - J_k^T W J_k and by Woodbury
+//   J_k H_{-k}^-1 J_k^T = s2 A (s2 E - A)^-1,
+// so the prediction covariance and the deleted residual of the match are
+//   C = J_k H_{-k}^-1 J_k^T + s2 E = s2^2 (s2 E - A)^-1,
+//   e_(k) = (E + J_k H_{-k}^-1 J_k^T W) e_k = s2 (s2 E - A)^-1 e_k,
+// and the chi-square value is m2 = e_(k)^T C^-1 e_(k) = e_k^T (s2 E - A)^-1 e_k: the
+// classic deleted-residual identity of linear regression (Cook & Weisberg, "Residuals
+// and Influence in Regression", 1982, sec. 2.2; Woodbury: Golub & Van Loan, "Matrix
+// Computations", 4th ed., sec. 2.1.4). It replaces one Gauss-Newton refit per match; the
+// model is linear to its curvature over the ~1 px a match moves it (test_identify checks
+// m2 and lambda against the refits). *lam = largest eigenvalue of C. Returns 0 if the
+// match cannot be projected or s2 E - A is not positive definite (H_{-k} singular).
+static int loo_linear_one(const starcal_identify_t *ctx, const double hl[NPAR * NPAR],
+                          uint32_t k, double *m2, double *lam)
+{
+    const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
+    double e[2];
+    double jac[2][NPAR];
+    if (!residual_jac(ctx, k, e, jac)) {
+        return 0;
+    }
+    double hj[2][NPAR];
+    starcal_mat_chol_solve(NPAR, hl, jac[0], hj[0]);
+    starcal_mat_chol_solve(NPAR, hl, jac[1], hj[1]);
+    double a00 = 0.0;
+    double a01 = 0.0;
+    double a11 = 0.0;
+    for (int i = 0; i < NPAR; ++i) {
+        a00 += jac[0][i] * hj[0][i];
+        a01 += jac[0][i] * hj[1][i];
+        a11 += jac[1][i] * hj[1][i];
+    }
+    // S = s2 E - A.
+    const double s00 = s2 - a00;
+    const double s11 = s2 - a11;
+    const double s01 = -a01;
+    const double det = s00 * s11 - s01 * s01;
+    if (!(det > 0.0) || !(s00 > 0.0)) {
+        return 0;
+    }
+    *m2 = (s11 * e[0] * e[0] - 2.0 * s01 * e[0] * e[1] + s00 * e[1] * e[1]) / det;
+    // Smallest eigenvalue of the symmetric 2x2 S: tr/2 - sqrt((tr/2)^2 - det), written
+    // as det / (tr/2 + sqrt(...)) to avoid cancellation; lambda_max(C) = s2^2 / that.
+    const double ht = 0.5 * (s00 + s11);
+    const double disc = ht * ht - det;
+    const double smin = det / (ht + sqrt(disc > 0.0 ? disc : 0.0));
+    *lam = s2 * s2 / smin;
+    return 1;
+}
+
+// Nonlinear leave-one-out of match k: refit the full local model without it from the full
+// solution (Gauss-Newton, plain least squares), then C = J H_{-k}^-1 J^T + s2 E and
+// m2 = e^T C^-1 e at the refit; the model is restored. Returns 0 if the refit fails.
+static int loo_refit_one(starcal_identify_t *ctx, uint32_t k, double *m2, double *lam)
 {
     const starcal_camera_t cam0 = ctx->fit_cam;
     double q0[4];
     memcpy(q0, ctx->fit_q_si, sizeof q0);
     const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
-    const double gate2 = ctx->cfg.gate_sigma * ctx->cfg.gate_sigma;
-    const double amb_px = ctx->cfg.ambiguity_factor * ctx->gate_tight_px;
-    const double lam_max = (width_bound && count_matches(ctx) < (uint32_t)NPAR)
-                               ? amb_px * amb_px
-                               : DBL_MAX;
-    uint32_t worst = ctx->n_field;
-    double worst_m2 = gate2;
-    double wide_lam = lam_max;
-    *wide = ctx->n_field;
-    *ok = 1;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (ctx->field[k].spot == NONE16) {
-            continue;
-        }
-        ctx->fit_cam = cam0;
-        memcpy(ctx->fit_q_si, q0, sizeof q0);
-        if (!fit_model(ctx, FIT_ALL, 0.0, k)) {
-            *ok = 0;
-            break;
-        }
-        double hm[NPAR * NPAR];
-        double g[NPAR];
-        (void)normal_eq(ctx, FIT_ALL, 0.0, k, hm, g);
-        double e[2];
-        double jac[2][NPAR];
-        if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK || !residual_jac(ctx, k, e, jac)) {
-            *ok = 0;
-            break;
-        }
-        // Prediction covariance of the left-out star, C = J H^-1 J^T + s2 E (2x2).
+    int ok = 0;
+    double hm[NPAR * NPAR];
+    double g[NPAR];
+    double e[2];
+    double jac[2][NPAR];
+    if (fit_model(ctx, FIT_ALL, 0.0, k) && normal_eq(ctx, FIT_ALL, 0.0, k, hm, g) >= 2 &&
+        starcal_mat_cholesky(NPAR, hm) == STARCAL_OK && residual_jac(ctx, k, e, jac)) {
         double hj[2][NPAR];
         starcal_mat_chol_solve(NPAR, hm, jac[0], hj[0]);
         starcal_mat_chol_solve(NPAR, hm, jac[1], hj[1]);
@@ -639,27 +675,67 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wi
             }
         }
         const double det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
-        if (!(det > 0.0)) {
+        if (det > 0.0) {
+            *m2 = (c[1][1] * e[0] * e[0] - 2.0 * c[0][1] * e[0] * e[1] + c[0][0] * e[1] * e[1]) /
+                  det;
+            const double ht = 0.5 * (c[0][0] + c[1][1]);
+            const double disc = ht * ht - det;
+            *lam = ht + sqrt(disc > 0.0 ? disc : 0.0);
+            ok = 1;
+        }
+    }
+    ctx->fit_cam = cam0;
+    memcpy(ctx->fit_q_si, q0, sizeof q0);
+    return ok;
+}
+
+static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wide, int *ok)
+{
+    const double gate2 = ctx->cfg.gate_sigma * ctx->cfg.gate_sigma;
+    const double amb_px = ctx->cfg.ambiguity_factor * ctx->gate_tight_px;
+    const double lam_max = (width_bound && count_matches(ctx) < (uint32_t)NPAR)
+                               ? amb_px * amb_px
+                               : DBL_MAX;
+    uint32_t worst = ctx->n_field;
+    double worst_m2 = gate2;
+    double wide_lam = lam_max;
+    *wide = ctx->n_field;
+    *ok = 0;
+    double hm[NPAR * NPAR];
+    double g[NPAR];
+    if (normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) < 2 ||
+        starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
+        return worst;
+    }
+    *ok = 1;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot == NONE16) {
+            continue;
+        }
+        double m2 = 0.0;
+        double lam = 0.0;
+        if (!loo_linear_one(ctx, hm, k, &m2, &lam)) {
             *ok = 0;
             break;
         }
-        const double m2 =
-            (c[1][1] * e[0] * e[0] - 2.0 * c[0][1] * e[0] * e[1] + c[0][0] * e[1] * e[1]) / det;
+        // Near a decision (within LOO_BAND of the chi-square gate or of the width bound)
+        // the exact refit decides: the linearisation is least accurate for the most
+        // influential matches (a corner star that alone holds the distortion terms: its
+        // lambda off by up to 25 %), and those are the ones the thresholds judge.
+        if ((m2 > gate2 / LOO_BAND || lam > lam_max / LOO_BAND) &&
+            !loo_refit_one(ctx, k, &m2, &lam)) {
+            *ok = 0;
+            break;
+        }
         if (m2 > worst_m2) {
             worst_m2 = m2;
             worst = k;
         }
-        // Largest eigenvalue of the symmetric 2x2 C: tr/2 + sqrt((tr/2)^2 - det).
-        const double ht = 0.5 * (c[0][0] + c[1][1]);
-        const double disc = ht * ht - det;
-        const double lam = ht + sqrt(disc > 0.0 ? disc : 0.0);
         if (lam > wide_lam) {
             wide_lam = lam;
             *wide = k;
         }
     }
-    ctx->fit_cam = cam0;
-    memcpy(ctx->fit_q_si, q0, sizeof q0);
     return worst;
 }
 
