@@ -3,7 +3,12 @@
 // about 5 px of distortion at the corners, 0.3 px noise, 5 false spots, 30 % missed),
 // tracking from a predicted attitude, fallback, ambiguity, and every bad input's status.
 // Firmware-clean: no files, no malloc, big data in static storage.
+// White-box part: the linearised leave-one-out of the verification is checked against
+// the exact refit, so the library source is compiled into this test (its static helpers
+// are visible; the archive's identify.o is then not linked).
 #include "sc_test.h"
+
+#include "identify.c"
 
 #include <string.h>
 
@@ -699,6 +704,142 @@ static void test_bad_inputs(void **state)
     (void)check_no_wrong(&g_frame, &g_res);
 }
 
+
+// Linearised leave-one-out (loo_linear_one: one factorisation, Woodbury) against the exact
+// refit without the match (loo_refit_one, the Gauss-Newton LOO it replaces) at the
+// verified solutions of simulated uncalibrated frames, and once more with one matched spot
+// moved LOO_FALSE_OFFSET_PX off its star (a wrong pair). loo_worst trusts the linear value
+// only below 1/LOO_BAND of a threshold, so it must never be off by that factor: every
+// ratio within LOO_RATIO_MAX (< LOO_BAND); typical matches agree to LOO_TYPICAL_REL.
+#define LOO_RATIO_MAX 1.5
+#define LOO_M2_FLOOR 0.5          // ratios of m2 below this are not meaningful
+#define LOO_TYPICAL_REL 0.05      // median relative difference of m2 and lambda
+#define LOO_FALSE_OFFSET_PX 4.0
+#ifdef SC_FIRMWARE_TEST
+#define LOO_FRAMES 6
+#else
+#define LOO_FRAMES 12
+#endif
+
+static double g_loo_rel[2][LOO_FRAMES * 2 * STARCAL_MAX_IDENTIFY_SPOTS];
+
+static double median_of(double *v, uint32_t n)
+{
+    for (uint32_t i = 1; i < n; ++i) {
+        const double x = v[i];
+        uint32_t j = i;
+        while (j > 0 && v[j - 1] > x) {
+            v[j] = v[j - 1];
+            --j;
+        }
+        v[j] = x;
+    }
+    return (n > 0) ? v[n / 2] : 0.0;
+}
+
+// Compare both at the current fit; returns the field index with the largest exact m2
+// (the linear one must agree).
+static uint32_t loo_compare(uint32_t *n_rel, double *worst_ratio)
+{
+    starcal_identify_t *ctx = &g_ctx;
+    double hm[NPAR * NPAR];
+    double g[NPAR];
+    assert_true(normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) >= 6);
+    assert_int_equal(starcal_mat_cholesky(NPAR, hm), STARCAL_OK);
+    uint32_t worst = ctx->n_field;
+    double worst_m2 = -1.0;
+    uint32_t worst_lin = ctx->n_field;
+    double worst_m2_lin = -1.0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot == NONE16) {
+            continue;
+        }
+        double m2 = 0.0;
+        double lam = 0.0;
+        double m2r = 0.0;
+        double lamr = 0.0;
+        assert_true(loo_linear_one(ctx, hm, k, &m2, &lam));
+        assert_true(loo_refit_one(ctx, k, &m2r, &lamr));
+        const double rl = fmax(lam / lamr, lamr / lam);
+        *worst_ratio = fmax(*worst_ratio, rl);
+        if (m2r >= LOO_M2_FLOOR) {
+            *worst_ratio = fmax(*worst_ratio, fmax(m2 / m2r, m2r / m2));
+        }
+        g_loo_rel[0][*n_rel] = fabs(m2 - m2r) / fmax(m2r, LOO_M2_FLOOR);
+        g_loo_rel[1][*n_rel] = fabs(lam - lamr) / lamr;
+        ++*n_rel;
+        if (m2r > worst_m2) {
+            worst_m2 = m2r;
+            worst = k;
+        }
+        if (m2 > worst_m2_lin) {
+            worst_m2_lin = m2;
+            worst_lin = k;
+        }
+    }
+    assert_int_equal(worst_lin, worst);
+    return worst;
+}
+
+static void test_loo_linear_vs_refit(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x100u};
+    uint32_t n_rel = 0;
+    double worst_ratio = 1.0;
+    int frames = 0;
+    int false_tested = 0;
+    for (int t = 0; t < 4 * LOO_FRAMES && frames < LOO_FRAMES; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        if (!g_res.solved) {
+            continue;
+        }
+        ++frames;
+        (void)loo_compare(&n_rel, &worst_ratio);
+        // A wrong pair: the spot of the first match moved off its star, the model refitted
+        // with it; both must single it out as the worst, far outside the gate.
+        uint32_t k0 = 0;
+        while (k0 < g_ctx.n_field && g_ctx.field[k0].spot == NONE16) {
+            ++k0;
+        }
+        assert_true(k0 < g_ctx.n_field);
+        g_ctx.spots[g_ctx.field[k0].spot].u_px += LOO_FALSE_OFFSET_PX;
+        assert_true(fit_model(&g_ctx, FIT_ALL, 0.0, g_ctx.n_field));
+        const uint32_t w = loo_compare(&n_rel, &worst_ratio);
+        int ok = 0;
+        uint32_t wide = 0;
+        if (g_res.n_matched >= 10) {
+            // Enough matches that the offset is not absorbed by the camera terms.
+            assert_int_equal(w, k0);
+            double m2 = 0.0;
+            double lam = 0.0;
+            assert_true(loo_refit_one(&g_ctx, k0, &m2, &lam));
+            assert_true(m2 > g_ctx.cfg.gate_sigma * g_ctx.cfg.gate_sigma);
+            assert_int_equal(loo_worst(&g_ctx, 1, &wide, &ok), k0);
+            assert_true(ok);
+            ++false_tested;
+        }
+    }
+    const double med_m2 = median_of(g_loo_rel[0], n_rel);
+    const double med_lam = median_of(g_loo_rel[1], n_rel);
+    print_message("LOO linear vs refit: %d frames, %u matches, worst ratio %.3f, median rel. "
+                  "diff m2 %.4f lambda %.4f; %d false pairs singled out\n",
+                  frames, (unsigned)n_rel, worst_ratio, med_m2, med_lam, false_tested);
+    assert_true(frames >= LOO_FRAMES / 2);
+    assert_true(false_tested >= 3);
+    assert_true(worst_ratio <= LOO_RATIO_MAX);
+    assert_true(worst_ratio < LOO_BAND);
+    assert_true(med_m2 <= LOO_TYPICAL_REL);
+    assert_true(med_lam <= LOO_TYPICAL_REL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -707,6 +848,7 @@ int main(void)
         cmocka_unit_test(test_no_solution_cases),
         cmocka_unit_test(test_false_spot_on_missing_star),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_loo_linear_vs_refit),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
