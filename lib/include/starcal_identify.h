@@ -234,6 +234,9 @@ typedef struct starcal_identify {
     double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
+    uint16_t u_order[STARCAL_MAX_IDENTIFY_SPOTS]; /**< work spots by column u, ascending */
+    uint16_t vis_order[STARCAL_MAX_IDENTIFY_FIELD]; /**< visible field stars by predicted u */
+    uint32_t n_vis;                        /**< entries of vis_order */
 } starcal_identify_t;
 
 /**

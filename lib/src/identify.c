@@ -324,6 +324,71 @@ static void predict_field(starcal_identify_t *ctx, double margin_px)
                              : 0;
         }
     }
+    // The visible stars by predicted column (insertion sort, n_field <=
+    // STARCAL_MAX_IDENTIFY_FIELD), for match_field's band searches.
+    uint32_t m = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (!ctx->field[k].visible) {
+            continue;
+        }
+        const double u = ctx->field[k].uv_px[0];
+        uint32_t j = m;
+        while (j > 0 && ctx->field[ctx->vis_order[j - 1]].uv_px[0] > u) {
+            ctx->vis_order[j] = ctx->vis_order[j - 1];
+            --j;
+        }
+        ctx->vis_order[j] = (uint16_t)k;
+        ++m;
+    }
+    ctx->n_vis = m;
+}
+
+// Work spots by column (insertion sort, n_work <= STARCAL_MAX_IDENTIFY_SPOTS); once per
+// frame, before the first match_field.
+static void sort_spots_u(starcal_identify_t *ctx)
+{
+    for (uint32_t i = 0; i < ctx->n_work; ++i) {
+        const uint16_t s = ctx->order[i];
+        const double u = ctx->spots[s].u_px;
+        uint32_t j = i;
+        while (j > 0 && ctx->spots[ctx->u_order[j - 1]].u_px > u) {
+            ctx->u_order[j] = ctx->u_order[j - 1];
+            --j;
+        }
+        ctx->u_order[j] = s;
+    }
+}
+
+// First position in the column-sorted work spots with u >= u_lo (binary search).
+static uint32_t first_spot_u(const starcal_identify_t *ctx, double u_lo)
+{
+    uint32_t lo = 0;
+    uint32_t hi = ctx->n_work;
+    while (lo < hi) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (ctx->spots[ctx->u_order[mid]].u_px < u_lo) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+// First position in vis_order with predicted u >= u_lo (binary search).
+static uint32_t first_vis_u(const starcal_identify_t *ctx, double u_lo)
+{
+    uint32_t lo = 0;
+    uint32_t hi = ctx->n_vis;
+    while (lo < hi) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (ctx->field[ctx->vis_order[mid]].uv_px[0] < u_lo) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
 }
 
 static double dist2_px(const starcal_identify_spot_ws_t *s, const double uv[2])
@@ -360,11 +425,19 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
             g += grow_per_px * sqrt(du * du + dv * dv);
         }
         g = (g > gate_cap) ? gate_cap : g;
+        // Only spots and stars within the ambiguity radius r = amb g (>= g) decide: the
+        // nearest spot must be inside g, the second and every other star outside r. Both
+        // are searched in a column band |du| <= r of the column-sorted lists (widened by
+        // a rounding margin), which holds every point within r: the same decision as a
+        // scan of all of them.
+        const double r2 = amb * amb * g * g;
+        const double band = amb * g * (1.0 + 1e-9) + 1e-9;
         double best = HUGE_VAL;
         double second = HUGE_VAL;
         uint16_t best_j = NONE16;
-        for (uint32_t j = 0; j < ctx->n_work; ++j) {
-            const uint16_t sj = ctx->order[j];
+        for (uint32_t j = first_spot_u(ctx, f->uv_px[0] - band);
+             j < ctx->n_work && ctx->spots[ctx->u_order[j]].u_px <= f->uv_px[0] + band; ++j) {
+            const uint16_t sj = ctx->u_order[j];
             const double d2 = dist2_px(&ctx->spots[sj], f->uv_px);
             if (d2 < best) {
                 second = best;
@@ -374,15 +447,17 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
                 second = d2;
             }
         }
-        if (best_j == NONE16 || best > g * g || second <= amb * amb * g * g) {
+        if (best_j == NONE16 || best > g * g || second <= r2) {
             continue;
         }
-        // The spot must not be near another visible star either (scanned only for the few
-        // stars that got this far).
+        // The spot must not be near another visible star either.
+        const double us = ctx->spots[best_j].u_px;
         int clash = 0;
-        for (uint32_t k2 = 0; k2 < ctx->n_field && !clash; ++k2) {
-            if (k2 != k && ctx->field[k2].visible &&
-                dist2_px(&ctx->spots[best_j], ctx->field[k2].uv_px) <= amb * amb * g * g) {
+        for (uint32_t i = first_vis_u(ctx, us - band);
+             i < ctx->n_vis && ctx->field[ctx->vis_order[i]].uv_px[0] <= us + band && !clash;
+             ++i) {
+            const uint16_t k2 = ctx->vis_order[i];
+            if (k2 != k && dist2_px(&ctx->spots[best_j], ctx->field[k2].uv_px) <= r2) {
                 clash = 1;
             }
         }
@@ -1295,6 +1370,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
     if (m < 3) {
         return STARCAL_OK;
     }
+    sort_spots_u(ctx);
     uint32_t total = 0;
     const uint32_t n_tri = rank_triangles(ctx, m);
     for (uint32_t t = 0; t < ctx->cfg.max_triangles && t < n_tri; ++t) {
@@ -1443,6 +1519,7 @@ starcal_status_t starcal_identify_track(starcal_identify_t *ctx, const starcal_s
                                                         ? ctx->cfg.camera.width_px
                                                         : ctx->cfg.camera.height_px);
     if (ctx->n_work >= 3 && gate <= cap) {
+        sort_spots_u(ctx);
         if (verify(ctx, q, clampd(3.0 * sig_pred_rad, 0.0, 0.2), gate, 0.0, 0.0, 0.0, 1.0, 0,
                    &st)) {
             if (finish(ctx, STARCAL_IDENTIFY_MODE_TRACKING, res)) {
