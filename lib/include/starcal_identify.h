@@ -70,6 +70,9 @@ extern "C" {
     (STARCAL_MAX_IDENTIFY_LIS_SPOTS * (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 1) *                \
      (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 2) / 6)
 
+/** Column buckets of the predicted star positions in the context (internal). */
+#define STARCAL_IDENTIFY_VIS_BUCKETS 64
+
 /** Catalogue index meaning "this spot is not identified". */
 #define STARCAL_IDENTIFY_NONE 0xFFFFu
 
@@ -235,8 +238,12 @@ typedef struct starcal_identify {
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
     uint16_t u_order[STARCAL_MAX_IDENTIFY_SPOTS]; /**< work spots by column u, ascending */
-    uint16_t vis_order[STARCAL_MAX_IDENTIFY_FIELD]; /**< visible field stars by predicted u */
-    uint32_t n_vis;                        /**< entries of vis_order */
+    uint16_t vis_order[STARCAL_MAX_IDENTIFY_FIELD]; /**< visible field stars by column
+                                    bucket of the predicted u */
+    uint16_t vis_start[STARCAL_IDENTIFY_VIS_BUCKETS + 1]; /**< first vis_order entry of
+                                    each bucket (last: number of visible stars) */
+    double vis_u0;                         /**< u of bucket 0's left edge [px] */
+    double vis_bw;                         /**< bucket width [px] */
 } starcal_identify_t;
 
 /**

@@ -306,6 +306,16 @@ static void model_params(const starcal_identify_t *ctx, double p[7])
     starcal_camera_params_to_array(&ctx->fit_cam.p, p);
 }
 
+// Column bucket of u in the visible-star index (clamped to the buckets).
+static int vis_bucket(const starcal_identify_t *ctx, double u)
+{
+    const double b = floor((u - ctx->vis_u0) / ctx->vis_bw);
+    return (b < 0.0) ? 0
+                     : ((b > (double)(STARCAL_IDENTIFY_VIS_BUCKETS - 1))
+                            ? STARCAL_IDENTIFY_VIS_BUCKETS - 1
+                            : (int)b);
+}
+
 // Predict every field star with the current local model; visible = inside the detector
 // grown by margin_px.
 static void predict_field(starcal_identify_t *ctx, double margin_px)
@@ -324,23 +334,36 @@ static void predict_field(starcal_identify_t *ctx, double margin_px)
                              : 0;
         }
     }
-    // The visible stars by predicted column (insertion sort, n_field <=
-    // STARCAL_MAX_IDENTIFY_FIELD), for match_field's band searches.
-    uint32_t m = 0;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (!ctx->field[k].visible) {
-            continue;
-        }
-        const double u = ctx->field[k].uv_px[0];
-        uint32_t j = m;
-        while (j > 0 && ctx->field[ctx->vis_order[j - 1]].uv_px[0] > u) {
-            ctx->vis_order[j] = ctx->vis_order[j - 1];
-            --j;
-        }
-        ctx->vis_order[j] = (uint16_t)k;
-        ++m;
+    // The visible stars by column bucket (counting sort: the visible u lie in
+    // (u0, w), STARCAL_IDENTIFY_VIS_BUCKETS equal buckets), for match_field's band search.
+    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
+    const double u0 = -0.5 - margin_px;
+    ctx->vis_u0 = u0;
+    ctx->vis_bw = (w - u0) / (double)NB;
+    uint16_t *start = ctx->vis_start;
+    for (int b = 0; b <= NB; ++b) {
+        start[b] = 0;
     }
-    ctx->n_vis = m;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            start[vis_bucket(ctx, ctx->field[k].uv_px[0]) + 1]++;
+        }
+    }
+    for (int b = 0; b < NB; ++b) {
+        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
+    }
+    // Fill with start[] as running positions shifted by one bucket, then they are the
+    // bucket starts again.
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            const int b = vis_bucket(ctx, ctx->field[k].uv_px[0]);
+            ctx->vis_order[start[b]++] = (uint16_t)k;
+        }
+    }
+    for (int b = NB; b > 0; --b) {
+        start[b] = start[b - 1];
+    }
+    start[0] = 0;
 }
 
 // Work spots by column (insertion sort, n_work <= STARCAL_MAX_IDENTIFY_SPOTS); once per
@@ -367,22 +390,6 @@ static uint32_t first_spot_u(const starcal_identify_t *ctx, double u_lo)
     while (lo < hi) {
         const uint32_t mid = lo + (hi - lo) / 2;
         if (ctx->spots[ctx->u_order[mid]].u_px < u_lo) {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
-}
-
-// First position in vis_order with predicted u >= u_lo (binary search).
-static uint32_t first_vis_u(const starcal_identify_t *ctx, double u_lo)
-{
-    uint32_t lo = 0;
-    uint32_t hi = ctx->n_vis;
-    while (lo < hi) {
-        const uint32_t mid = lo + (hi - lo) / 2;
-        if (ctx->field[ctx->vis_order[mid]].uv_px[0] < u_lo) {
             lo = mid + 1;
         } else {
             hi = mid;
@@ -427,9 +434,9 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
         g = (g > gate_cap) ? gate_cap : g;
         // Only spots and stars within the ambiguity radius r = amb g (>= g) decide: the
         // nearest spot must be inside g, the second and every other star outside r. Both
-        // are searched in a column band |du| <= r of the column-sorted lists (widened by
-        // a rounding margin), which holds every point within r: the same decision as a
-        // scan of all of them.
+        // are searched in a column band |du| <= r (widened by a rounding margin) of the
+        // column-sorted spots and of the column buckets of the stars, which holds every
+        // point within r: the same decision as a scan of all of them.
         const double r2 = amb * amb * g * g;
         const double band = amb * g * (1.0 + 1e-9) + 1e-9;
         double best = HUGE_VAL;
@@ -453,8 +460,8 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
         // The spot must not be near another visible star either.
         const double us = ctx->spots[best_j].u_px;
         int clash = 0;
-        for (uint32_t i = first_vis_u(ctx, us - band);
-             i < ctx->n_vis && ctx->field[ctx->vis_order[i]].uv_px[0] <= us + band && !clash;
+        const uint32_t i_end = ctx->vis_start[vis_bucket(ctx, us + band) + 1];
+        for (uint32_t i = ctx->vis_start[vis_bucket(ctx, us - band)]; i < i_end && !clash;
              ++i) {
             const uint16_t k2 = ctx->vis_order[i];
             if (k2 != k && dist2_px(&ctx->spots[best_j], ctx->field[k2].uv_px) <= r2) {
@@ -534,8 +541,8 @@ static int residual_jac(const starcal_identify_t *ctx, uint32_t k, double e[2],
 // Normal equations of the MAP fit (Gauss-Newton with Gaussian priors on the intrinsics
 // about the nominal camera, Cauchy weights w = 1/(1 + |e|^2/c^2) against the outliers a
 // loose gate lets in). Fixed parameters get a unit diagonal and no coupling. Match
-// `skip` (a field index, or n_field for none) is left out. Returns the number of matches
-// used.
+// `skip` (a field index, or n_field for none) is left out. Only the lower triangle of hm
+// is written (the upper stays 0). Returns the number of matches used.
 static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double robust_px,
                           uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
 {
@@ -545,6 +552,13 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     }
     for (int i = 0; i < NPAR; ++i) {
         g[i] = 0.0;
+    }
+    int idx[NPAR];
+    int na = 0;
+    for (int i = 0; i < NPAR; ++i) {
+        if ((mask >> i) & 1u) {
+            idx[na++] = i;
+        }
     }
     uint32_t used = 0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
@@ -560,16 +574,15 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
         if (robust_px > 0.0) {
             wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
         }
+        // Lower triangle only (all that starcal_mat_cholesky reads), over the free
+        // parameters idx[].
         for (int a = 0; a < 2; ++a) {
-            for (int i = 0; i < NPAR; ++i) {
-                if (!((mask >> i) & 1u)) {
-                    continue;
-                }
-                g[i] += wgt * jac[a][i] * e[a];
-                for (int j = 0; j < NPAR; ++j) {
-                    if ((mask >> j) & 1u) {
-                        hm[i * NPAR + j] += wgt * jac[a][i] * jac[a][j];
-                    }
+            for (int p = 0; p < na; ++p) {
+                const int i = idx[p];
+                const double wj = wgt * jac[a][i];
+                g[i] += wj * e[a];
+                for (int q = 0; q <= p; ++q) {
+                    hm[i * NPAR + idx[q]] += wj * jac[a][idx[q]];
                 }
             }
         }
