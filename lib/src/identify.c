@@ -553,13 +553,6 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     for (int i = 0; i < NPAR; ++i) {
         g[i] = 0.0;
     }
-    int idx[NPAR];
-    int na = 0;
-    for (int i = 0; i < NPAR; ++i) {
-        if ((mask >> i) & 1u) {
-            idx[na++] = i;
-        }
-    }
     uint32_t used = 0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         if (k == skip || ctx->field[k].spot == NONE16) {
@@ -574,15 +567,25 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
         if (robust_px > 0.0) {
             wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
         }
-        // Lower triangle only (all that starcal_mat_cholesky reads), over the free
-        // parameters idx[].
+        // Lower triangle only (all that starcal_mat_cholesky reads); the full mask
+        // (most calls) without the per-entry test.
         for (int a = 0; a < 2; ++a) {
-            for (int p = 0; p < na; ++p) {
-                const int i = idx[p];
+            for (int i = 0; i < NPAR; ++i) {
+                if (!((mask >> i) & 1u)) {
+                    continue;
+                }
                 const double wj = wgt * jac[a][i];
                 g[i] += wj * e[a];
-                for (int q = 0; q <= p; ++q) {
-                    hm[i * NPAR + idx[q]] += wj * jac[a][idx[q]];
+                if (mask == FIT_ALL) {
+                    for (int j = 0; j <= i; ++j) {
+                        hm[i * NPAR + j] += wj * jac[a][j];
+                    }
+                } else {
+                    for (int j = 0; j <= i; ++j) {
+                        if ((mask >> j) & 1u) {
+                            hm[i * NPAR + j] += wj * jac[a][j];
+                        }
+                    }
                 }
             }
         }
