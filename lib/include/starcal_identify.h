@@ -70,7 +70,7 @@ extern "C" {
     (STARCAL_MAX_IDENTIFY_LIS_SPOTS * (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 1) *                \
      (STARCAL_MAX_IDENTIFY_LIS_SPOTS - 2) / 6)
 
-/** Column buckets of the predicted star positions in the context (internal). */
+/** Column buckets of the spot and predicted star indexes in the context (internal). */
 #define STARCAL_IDENTIFY_VIS_BUCKETS 64
 
 /** Catalogue index meaning "this spot is not identified". */
@@ -237,7 +237,9 @@ typedef struct starcal_identify {
     double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */
     starcal_camera_t fit_cam;              /**< camera of the local fit */
     double fit_q_si[4];                    /**< attitude of the local fit */
-    uint16_t u_order[STARCAL_MAX_IDENTIFY_SPOTS]; /**< work spots by column u, ascending */
+    uint16_t u_order[STARCAL_MAX_IDENTIFY_SPOTS]; /**< work spots by column bucket */
+    uint16_t spot_start[STARCAL_IDENTIFY_VIS_BUCKETS + 1]; /**< first u_order entry of each
+                                    bucket (last: n_work) */
     uint16_t vis_order[STARCAL_MAX_IDENTIFY_FIELD]; /**< visible field stars by column
                                     bucket of the predicted u */
     uint16_t vis_start[STARCAL_IDENTIFY_VIS_BUCKETS + 1]; /**< first vis_order entry of

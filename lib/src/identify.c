@@ -309,11 +309,12 @@ static void model_params(const starcal_identify_t *ctx, double p[7])
 // Column bucket of u in the visible-star index (clamped to the buckets).
 static int vis_bucket(const starcal_identify_t *ctx, double u)
 {
-    const double b = floor((u - ctx->vis_u0) / ctx->vis_bw);
-    return (b < 0.0) ? 0
-                     : ((b > (double)(STARCAL_IDENTIFY_VIS_BUCKETS - 1))
-                            ? STARCAL_IDENTIFY_VIS_BUCKETS - 1
-                            : (int)b);
+    // floor() by truncation: below 0 (floor <= -1 or truncation to 0) is bucket 0 anyway.
+    const double b = (u - ctx->vis_u0) / ctx->vis_bw;
+    return !(b >= 0.0) ? 0
+                       : ((b >= (double)(STARCAL_IDENTIFY_VIS_BUCKETS - 1))
+                              ? STARCAL_IDENTIFY_VIS_BUCKETS - 1
+                              : (int)b);
 }
 
 // Predict every field star with the current local model; visible = inside the detector
@@ -366,36 +367,41 @@ static void predict_field(starcal_identify_t *ctx, double margin_px)
     start[0] = 0;
 }
 
-// Work spots by column (insertion sort, n_work <= STARCAL_MAX_IDENTIFY_SPOTS); once per
-// frame, before the first match_field.
-static void sort_spots_u(starcal_identify_t *ctx)
+// Column bucket of u in the spot index (STARCAL_IDENTIFY_VIS_BUCKETS equal buckets over
+// the detector's columns, clamped; truncation = floor where it matters, as vis_bucket).
+static int spot_bucket(const starcal_identify_t *ctx, double u)
 {
-    for (uint32_t i = 0; i < ctx->n_work; ++i) {
-        const uint16_t s = ctx->order[i];
-        const double u = ctx->spots[s].u_px;
-        uint32_t j = i;
-        while (j > 0 && ctx->spots[ctx->u_order[j - 1]].u_px > u) {
-            ctx->u_order[j] = ctx->u_order[j - 1];
-            --j;
-        }
-        ctx->u_order[j] = s;
-    }
+    const double b = (u + 0.5) * (double)STARCAL_IDENTIFY_VIS_BUCKETS /
+                     (double)ctx->cfg.camera.width_px;
+    return !(b >= 0.0) ? 0
+                       : ((b >= (double)(STARCAL_IDENTIFY_VIS_BUCKETS - 1))
+                              ? STARCAL_IDENTIFY_VIS_BUCKETS - 1
+                              : (int)b);
 }
 
-// First position in the column-sorted work spots with u >= u_lo (binary search).
-static uint32_t first_spot_u(const starcal_identify_t *ctx, double u_lo)
+// Work spots by column bucket (counting sort into u_order / spot_start); once per frame,
+// before the first match_field.
+static void index_spots_u(starcal_identify_t *ctx)
 {
-    uint32_t lo = 0;
-    uint32_t hi = ctx->n_work;
-    while (lo < hi) {
-        const uint32_t mid = lo + (hi - lo) / 2;
-        if (ctx->spots[ctx->u_order[mid]].u_px < u_lo) {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
+    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
+    uint16_t *start = ctx->spot_start;
+    for (int b = 0; b <= NB; ++b) {
+        start[b] = 0;
     }
-    return lo;
+    for (uint32_t i = 0; i < ctx->n_work; ++i) {
+        start[spot_bucket(ctx, ctx->spots[ctx->order[i]].u_px) + 1]++;
+    }
+    for (int b = 0; b < NB; ++b) {
+        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
+    }
+    for (uint32_t i = 0; i < ctx->n_work; ++i) {
+        const uint16_t sj = ctx->order[i];
+        ctx->u_order[start[spot_bucket(ctx, ctx->spots[sj].u_px)]++] = sj;
+    }
+    for (int b = NB; b > 0; --b) {
+        start[b] = start[b - 1];
+    }
+    start[0] = 0;
 }
 
 static double dist2_px(const starcal_identify_spot_ws_t *s, const double uv[2])
@@ -434,16 +440,18 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
         g = (g > gate_cap) ? gate_cap : g;
         // Only spots and stars within the ambiguity radius r = amb g (>= g) decide: the
         // nearest spot must be inside g, the second and every other star outside r. Both
-        // are searched in a column band |du| <= r (widened by a rounding margin) of the
-        // column-sorted spots and of the column buckets of the stars, which holds every
-        // point within r: the same decision as a scan of all of them.
+        // are searched in the column buckets that cover the band |du| <= r (widened by a
+        // rounding margin), which hold every point within r (and others, which change
+        // neither the nearest spot inside g nor whether a second one is inside r): the
+        // same decision as a scan of all of them.
         const double r2 = amb * amb * g * g;
         const double band = amb * g * (1.0 + 1e-9) + 1e-9;
         double best = HUGE_VAL;
         double second = HUGE_VAL;
         uint16_t best_j = NONE16;
-        for (uint32_t j = first_spot_u(ctx, f->uv_px[0] - band);
-             j < ctx->n_work && ctx->spots[ctx->u_order[j]].u_px <= f->uv_px[0] + band; ++j) {
+        const uint32_t j_end = ctx->spot_start[spot_bucket(ctx, f->uv_px[0] + band) + 1];
+        for (uint32_t j = ctx->spot_start[spot_bucket(ctx, f->uv_px[0] - band)]; j < j_end;
+             ++j) {
             const uint16_t sj = ctx->u_order[j];
             const double d2 = dist2_px(&ctx->spots[sj], f->uv_px);
             if (d2 < best) {
@@ -1386,7 +1394,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
     if (m < 3) {
         return STARCAL_OK;
     }
-    sort_spots_u(ctx);
+    index_spots_u(ctx);
     uint32_t total = 0;
     const uint32_t n_tri = rank_triangles(ctx, m);
     for (uint32_t t = 0; t < ctx->cfg.max_triangles && t < n_tri; ++t) {
@@ -1535,7 +1543,7 @@ starcal_status_t starcal_identify_track(starcal_identify_t *ctx, const starcal_s
                                                         ? ctx->cfg.camera.width_px
                                                         : ctx->cfg.camera.height_px);
     if (ctx->n_work >= 3 && gate <= cap) {
-        sort_spots_u(ctx);
+        index_spots_u(ctx);
         if (verify(ctx, q, clampd(3.0 * sig_pred_rad, 0.0, 0.2), gate, 0.0, 0.0, 0.0, 1.0, 0,
                    &st)) {
             if (finish(ctx, STARCAL_IDENTIFY_MODE_TRACKING, res)) {
