@@ -680,7 +680,8 @@ static double match_rms_px(const starcal_identify_t *ctx)
 // Leave-one-out check of every match: its residual is tested against the prediction
 // covariance C = J H_{-k}^-1 J^T + sigma^2 E of the model fitted without it, with the
 // chi-square gate gate_sigma^2. Returns the field index of the worst failing match, or
-// n_field if all pass; *ok = 0 if the normal matrix is not positive definite.
+// n_field if all pass; *ok = 0 if the normal matrix is not positive definite or an exact
+// refit fails.
 // With width_bound, while the matches hold fewer residual components than twice the
 // fit's parameters (n < NPAR), *wide is the match whose prediction is widest if that is
 // wider than the ambiguity radius (largest eigenvalue of C above (ambiguity_factor
@@ -813,15 +814,13 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wi
         }
         double m2 = 0.0;
         double lam = 0.0;
-        if (!loo_linear_one(ctx, hm, k, &m2, &lam)) {
-            *ok = 0;
-            break;
-        }
         // Near a decision (within LOO_BAND of the chi-square gate or of the width bound)
         // the exact refit decides: the linearisation is least accurate for the most
         // influential matches (a corner star that alone holds the distortion terms: its
-        // lambda off by up to 25 %), and those are the ones the thresholds judge.
-        if ((m2 > gate2 / LOO_BAND || lam > lam_max / LOO_BAND) &&
+        // lambda off by up to 25 %), and those are the ones the thresholds judge. So does
+        // it where the linear form is not positive definite (leverage near 1).
+        const int lin = loo_linear_one(ctx, hm, k, &m2, &lam);
+        if ((!lin || m2 > gate2 / LOO_BAND || lam > lam_max / LOO_BAND) &&
             !loo_refit_one(ctx, k, &m2, &lam)) {
             *ok = 0;
             break;
