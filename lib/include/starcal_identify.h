@@ -133,6 +133,16 @@ typedef struct starcal_identify_config {
     double photometric_tol_mag; /**< a match is dropped when its spot's flux is off the
                                     frame's flux-magnitude relation by more than this
                                     [mag], [0, 10]; 0 disables; default 1 */
+    double photometric_floor_mag; /**< smallest 1-sigma magnitude scatter of true matches
+                                    about that relation [mag], [0, 1]; default 0.01
+                                    (1 % flux: the photon noise of a limiting-magnitude
+                                    star of the reference sensor, Hp 6 in 0.15 s: 8000 e-).
+                                    When the frame's other matches agree better than
+                                    photometric_tol_mag allows, the tolerance tightens to
+                                    what their scatter allows at gate_sigma, never below
+                                    gate_sigma times this (docs/identify.md, "Photometric
+                                    check"); a floor of photometric_tol_mag / gate_sigma
+                                    or more turns the tightening off */
     uint32_t min_matches;      /**< verified matches needed to accept, [4, 64]; default 6 */
     double min_match_fraction; /**< fraction of the spots (or of the catalogue stars
                                     predicted on the detector, when fewer) that must be

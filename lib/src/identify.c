@@ -105,6 +105,7 @@ starcal_status_t starcal_identify_config_default(starcal_identify_config_t *cfg,
     cfg->gate_sigma = 4.0;
     cfg->ambiguity_factor = 2.0;
     cfg->photometric_tol_mag = 1.0;
+    cfg->photometric_floor_mag = 0.01;
     cfg->min_matches = 6;
     cfg->min_match_fraction = 0.3;
     cfg->max_lis_spots = 12;
@@ -222,7 +223,8 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
         !in_range(cfg->pp_tol_px, 0.0, 200.0) || !in_range(cfg->distortion_tol_px, 0.0, 50.0) ||
         !in_range(cfg->model_floor_px, 0.0, 5.0) || !in_range(cfg->gate_sigma, 2.0, 10.0) ||
         !in_range(cfg->ambiguity_factor, 1.0, 10.0) ||
-        !in_range(cfg->photometric_tol_mag, 0.0, 10.0) || cfg->min_matches < 4 ||
+        !in_range(cfg->photometric_tol_mag, 0.0, 10.0) ||
+        !in_range(cfg->photometric_floor_mag, 0.0, 1.0) || cfg->min_matches < 4 ||
         cfg->min_matches > 64 || !in_range(cfg->min_match_fraction, 0.0, 1.0) ||
         cfg->max_lis_spots < 3 || cfg->max_lis_spots > STARCAL_MAX_IDENTIFY_LIS_SPOTS ||
         cfg->max_triangles < 1 || cfg->max_candidates_per_triangle < 1 ||
@@ -796,11 +798,66 @@ static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
     return 1;
 }
 
-// Photometric consistency of the matches: with the zero point z = median over matches of
-// (log10 flux + 0.4 m) (flux proportional to 10^(-0.4 m)), a match whose own value is more
-// than 0.4 photometric_tol_mag from z is removed. Off when the tolerance is 0, the sky
-// has no magnitudes, or fewer than 5 matches have a positive flux (the median would not
-// be robust). Returns a catalogue query status.
+// Two-sided tail P(|T| > t) of Student's t with nu >= 1 degrees of freedom, t >= 0, by
+// the finite sums of Abramowitz & Stegun 26.7.3 (nu odd) and 26.7.4 (nu even) for
+// A(t|nu) = P(|T| <= t) in theta = atan(t / sqrt(nu)); cos theta = sqrt(nu / (nu + t^2)),
+// sin theta = t / sqrt(nu + t^2). Bounded: nu / 2 terms. +Inf t gives 0.
+static double student_t_tail2(double t, uint32_t nu)
+{
+    if (!(t < HUGE_VAL)) {
+        return 0.0;
+    }
+    const double r = sqrt((double)nu + t * t);
+    const double c = sqrt((double)nu) / r;
+    const double sn = t / r;
+    double a;
+    if (nu % 2u == 1u) {
+        // (2/pi) (theta + sin theta (cos theta + (2/3) cos^3 theta + ...
+        //                            + (2 4 ... (nu-3)) / (1 3 ... (nu-2)) cos^(nu-2) theta))
+        double sum = 0.0;
+        if (nu > 1u) {
+            double term = c;
+            sum = c;
+            for (uint32_t j = 3u; j + 1u < nu; j += 2u) {
+                term *= c * c * (double)(j - 1u) / (double)j;
+                sum += term;
+            }
+        }
+        a = (2.0 / STARCAL_PI) * (starcal_atan(t / sqrt((double)nu)) + sn * sum);
+    } else {
+        // sin theta (1 + (1/2) cos^2 theta + ... + (1 3 ... (nu-3)) / (2 4 ... (nu-2))
+        //            cos^(nu-2) theta)
+        double term = 1.0;
+        double sum = 1.0;
+        for (uint32_t j = 2u; j + 1u < nu; j += 2u) {
+            term *= c * c * (double)(j - 1u) / (double)j;
+            sum += term;
+        }
+        a = sn * sum;
+    }
+    const double p = 1.0 - a;
+    return (p > 0.0) ? p : 0.0;
+}
+
+// Photometric consistency of the matches, in two steps (docs/identify.md, "Photometric
+// check"). With the zero point of a match zp = log10 flux + 0.4 m (flux proportional to
+// 10^(-0.4 m)):
+// 1. the configured tolerance: a match more than photometric_tol_mag from the median zero
+//    point of all matches is removed;
+// 2. tightened by the frame's own scatter, never loosened: each surviving match k is
+//    tested against the mean and sample standard deviation s of the OTHER survivors (m of
+//    them; the magnitude residual r = 2.5 (zp_k - mean) has the Student-t statistic
+//    T = r / (s sqrt(1 + 1/m)) with m - 1 degrees of freedom for Gaussian scatter). It is
+//    removed when |r| > gate_sigma * photometric_floor_mag and P(|T| > |T_obs|) is below
+//    erfc(gate_sigma / sqrt 2), the two-sided normal tail at gate_sigma: for many matches
+//    the effective tolerance min(photometric_tol_mag, max(gate_sigma floor,
+//    gate_sigma s)). A match outside its own frame's photometry but within the configured
+//    tolerance (a false spot on an undetected star's position, lis10k frame 6433) goes; a
+//    frame that scatters (real images, 0.7-1.7 mag) keeps the configured tolerance. An
+//    outlier among the others only inflates s, so it can only keep a match.
+// Off when the tolerance is 0, the sky has no magnitudes, or fewer than 5 matches have a
+// positive flux (the median would not be robust); step 2 needs m >= 3. All decisions of a
+// step use the statistics taken before it. Returns a catalogue query status.
 static starcal_status_t photometric_filter(starcal_identify_t *ctx)
 {
     if (!(ctx->cfg.photometric_tol_mag > 0.0) || ctx->sky.mag == NULL) {
@@ -838,9 +895,52 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
     const double med = (n % 2) ? ctx->zp_sorted[n / 2]
                                : 0.5 * (ctx->zp_sorted[n / 2 - 1] + ctx->zp_sorted[n / 2]);
     const double tol = 0.4 * ctx->cfg.photometric_tol_mag;
+    uint32_t n2 = 0;
+    double sum = 0.0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         const uint16_t sj = ctx->field[k].spot;
-        if (sj != NONE16 && isfinite(ctx->field[k].zp) && fabs(ctx->field[k].zp - med) > tol) {
+        if (sj == NONE16 || !isfinite(ctx->field[k].zp)) {
+            continue;
+        }
+        if (fabs(ctx->field[k].zp - med) > tol) {
+            ctx->spot_match[sj] = NONE16;
+            ctx->field[k].spot = NONE16;
+        } else {
+            sum += ctx->field[k].zp;
+            ++n2;
+        }
+    }
+    // Step 2: leave-one-out mean and sum of squares from the survivors' (two-pass) totals,
+    // SS_-k = SS - n2 / (n2 - 1) (zp_k - mean)^2.
+    const double floor_mag = ctx->cfg.gate_sigma * ctx->cfg.photometric_floor_mag;
+    if (n2 < 4u || !(floor_mag < ctx->cfg.photometric_tol_mag)) {
+        return STARCAL_OK; // too few, or the floor leaves nothing to tighten
+    }
+    const double mean = sum / (double)n2;
+    double ss = 0.0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].spot != NONE16 && isfinite(ctx->field[k].zp)) {
+            const double d = ctx->field[k].zp - mean;
+            ss += d * d;
+        }
+    }
+    const double m = (double)(n2 - 1u);
+    const double alpha = 1.0 - starcal_erf(ctx->cfg.gate_sigma / SQRT2);
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        const uint16_t sj = ctx->field[k].spot;
+        if (sj == NONE16 || !isfinite(ctx->field[k].zp)) {
+            continue;
+        }
+        const double d = ctx->field[k].zp - mean;
+        const double r_mag = 2.5 * fabs(d) * (double)n2 / m;  // zp_k - mean of the others
+        if (!(r_mag > floor_mag)) {
+            continue;
+        }
+        const double ss_k = ss - d * d * (double)n2 / m;
+        const double s_mag = 2.5 * sqrt((ss_k > 0.0 ? ss_k : 0.0) / (m - 1.0));
+        const double den = s_mag * sqrt(1.0 + 1.0 / m);
+        const double t = (den > 0.0) ? r_mag / den : HUGE_VAL;
+        if (student_t_tail2(t, n2 - 2u) < alpha) {
             ctx->spot_match[sj] = NONE16;
             ctx->field[k].spot = NONE16;
         }
