@@ -598,6 +598,103 @@ static void test_false_spot_on_missing_star(void **state)
     assert_true(tested >= 3);
 }
 
+// The photometric tolerance tightened by the frame's own scatter (docs/identify.md,
+// "Photometric check"). A false spot 0.2 px from an undetected star's image, its flux
+// DELTA mag off that star's, always inside the configured 1 mag; the other 13 matches carry
+// magnitude offsets +-d. Expectation from the rule's statistics computed here: with exact
+// photometry (d = 0) the spot goes when DELTA exceeds gate_sigma * photometric_floor_mag;
+// with d > 0 when its leave-one-out Student-t statistic exceeds the two-sided critical
+// value at erfc(gate_sigma / sqrt 2) for 12 degrees of freedom, T_CRIT_NU12, found by
+// quadrature of the t density and bisection (independent of the library's closed-form
+// sums); a floor of tol / gate_sigma turns the tightening off (the spot is kept: the
+// configured tolerance alone cannot tell it, as in lis10k frame 6433).
+#define PHOT_SPOTS 14
+#define PHOT_FALSE 4
+#define T_CRIT_NU12 5.987803 // P(|T_12| > t) = erfc(4 / sqrt 2) = 6.334e-5
+#define PHOT_SCATTER_MAG 0.05
+static void test_photometric_tightening(void **state)
+{
+    (void)state;
+    static frame_t base;
+    sc_rng_t r = {0x9A0707u};
+    starcal_camera_t tru;
+    true_camera(&tru);
+    base.n_true = 0;
+    for (int t = 0; t < 20 && base.n_true < PHOT_SPOTS; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, 0.0, 0, &base);
+    }
+    assert_true(base.n_true >= PHOT_SPOTS);
+    base.n = PHOT_SPOTS; // the other stars of the field go undetected
+    const int star = base.truth[PHOT_FALSE];
+    base.truth[PHOT_FALSE] = -1;
+    base.spot[PHOT_FALSE].u_px += 0.2;
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    const double floor_tol = cfg.gate_sigma * cfg.photometric_floor_mag;
+    const struct {
+        double d;        // scatter of the others [mag]
+        double x;        // DELTA: in floor_tol (d = 0) or in t thresholds (d > 0)
+        double floor;    // photometric_floor_mag
+        int dropped;     // expected
+    } cases[] = {
+        {0.0, 0.95, cfg.photometric_floor_mag, 0},
+        {0.0, 1.05, cfg.photometric_floor_mag, 1},
+        {0.0, 5.0, cfg.photometric_tol_mag / cfg.gate_sigma, 0},
+        {PHOT_SCATTER_MAG, 0.97, cfg.photometric_floor_mag, 0},
+        {PHOT_SCATTER_MAG, 1.03, cfg.photometric_floor_mag, 1},
+    };
+    const starcal_identify_sky_t sky = sky_view();
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        g_frame = base;
+        // Offsets +-d of the others, their mean and sample standard deviation.
+        double off[PHOT_SPOTS];
+        double sum = 0.0;
+        int m = 0;
+        for (int j = 0; j < PHOT_SPOTS; ++j) {
+            off[j] = (j % 2 == 0) ? cases[c].d : -cases[c].d;
+            if (j != PHOT_FALSE) {
+                sum += off[j];
+                ++m;
+            }
+        }
+        const double mu = sum / m;
+        double ss = 0.0;
+        for (int j = 0; j < PHOT_SPOTS; ++j) {
+            ss += (j != PHOT_FALSE) ? (off[j] - mu) * (off[j] - mu) : 0.0;
+        }
+        const double sd = sqrt(ss / (m - 1));
+        off[PHOT_FALSE] = (cases[c].d > 0.0)
+                              ? mu + cases[c].x * T_CRIT_NU12 * sd * sqrt(1.0 + 1.0 / m)
+                              : cases[c].x * floor_tol;
+        assert_true(fabs(off[PHOT_FALSE] - mu) < 0.9 * cfg.photometric_tol_mag);
+        for (int j = 0; j < PHOT_SPOTS; ++j) {
+            g_frame.spot[j].flux *= (float)pow(10.0, -0.4 * off[j]);
+        }
+        starcal_identify_config_t cc = cfg;
+        cc.photometric_floor_mag = cases[c].floor;
+        assert_int_equal(starcal_identify_init(&g_ctx, &cc, &sky), STARCAL_OK);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        assert_true(g_res.solved);
+        for (int j = 0; j < PHOT_SPOTS; ++j) {
+            if (j != PHOT_FALSE) {
+                assert_int_equal((int)g_res.star_of_spot[j], g_frame.truth[j]);
+            }
+        }
+        const int tied = (int)g_res.star_of_spot[PHOT_FALSE] == star;
+        if (tied == cases[c].dropped ||
+            g_res.n_matched != (uint32_t)(PHOT_SPOTS - cases[c].dropped)) {
+            fail_msg("case %d: false spot %.3f mag off (others +-%.3f), %s, %u matched", (int)c,
+                     off[PHOT_FALSE] - mu, cases[c].d, tied ? "tied" : "not tied",
+                     (unsigned)g_res.n_matched);
+        }
+    }
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -621,7 +718,7 @@ static void test_bad_inputs(void **state)
     } bad[] = {{0, 0.0}, {0, 6.0}, {0, NAN}, {1, -0.01}, {1, 0.06}, {2, -1.0}, {3, 51.0},
                {4, -0.1}, {5, 1.0}, {5, 11.0}, {6, 0.5}, {7, 3.0}, {8, 1.5}, {9, 2.0},
                {9, 17.0}, {10, 0.0}, {11, 0.0}, {11, 5000.0}, {12, 0.0}, {13, -1.0},
-               {13, 11.0}};
+               {13, 11.0}, {14, -0.01}, {14, 1.5}, {14, NAN}};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
         starcal_identify_config_t c = cfg;
         switch (bad[i].field) {
@@ -638,7 +735,8 @@ static void test_bad_inputs(void **state)
         case 10: c.max_triangles = (uint32_t)bad[i].value; break;
         case 11: c.max_candidates_per_triangle = (uint32_t)bad[i].value; break;
         case 12: c.max_candidates = (uint32_t)bad[i].value; break;
-        default: c.photometric_tol_mag = bad[i].value; break;
+        case 13: c.photometric_tol_mag = bad[i].value; break;
+        default: c.photometric_floor_mag = bad[i].value; break;
         }
         if (starcal_identify_init(&g_ctx, &c, &sky) != STARCAL_ERR_CONFIG) {
             fail_msg("config case %d accepted", (int)i);
@@ -776,6 +874,7 @@ int main(void)
         cmocka_unit_test(test_tracking_and_fallback),
         cmocka_unit_test(test_no_solution_cases),
         cmocka_unit_test(test_false_spot_on_missing_star),
+        cmocka_unit_test(test_photometric_tightening),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_default_tolerances_follow_sensor),
     };

@@ -43,12 +43,13 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
   set_tests_properties(test_identify_regress_f4071 PROPERTIES LABELS "host;identify"
     TIMEOUT 60)
   # lis10k frame 6433 (preset lis, seed 1): a false spot 0.09 mag from and inside the
-  # tight gate of an undetected Hp 5.8 star near the corner, tied to it; 25 true stars
-  # matched. The coincidence docs/identify.md estimates at ~1e-4 per frame: geometry and
-  # photometry cannot tell it. Labelled long (with lis10k): it fails until that is solved.
+  # tight gate of an undetected Hp 5.8 star near the corner, once tied to it next to 25
+  # true stars: geometry and the configured 1 mag cannot tell it; the tolerance tightened
+  # by the frame's own photometric scatter (0.0003 mag) does (docs/identify.md,
+  # "Photometric check"). One frame: under a second.
   add_test(NAME test_identify_regress_f6433 COMMAND test_identify_e2e regress f6433
     ${CMAKE_CURRENT_LIST_DIR}/data/lis10k_f6433)
-  set_tests_properties(test_identify_regress_f6433 PROPERTIES LABELS "host;identify;long"
+  set_tests_properties(test_identify_regress_f6433 PROPERTIES LABELS "host;identify"
     TIMEOUT 60)
   # The issue's 10,000 frames: the lis preset, and the worst disturbances.
   add_test(NAME test_identify_lis10k COMMAND test_identify_e2e sim lis10k 10000 1 0.995
