@@ -801,13 +801,14 @@ static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
 // Two-sided tail P(|T| > t) of Student's t with nu >= 1 degrees of freedom, t >= 0, by
 // the finite sums of Abramowitz & Stegun 26.7.3 (nu odd) and 26.7.4 (nu even) for
 // A(t|nu) = P(|T| <= t) in theta = atan(t / sqrt(nu)); cos theta = sqrt(nu / (nu + t^2)),
-// sin theta = t / sqrt(nu + t^2). Bounded: nu / 2 terms. +Inf t gives 0.
+// sin theta = t / sqrt(nu + t^2) (hypot: no overflow for any finite t). Bounded: nu / 2
+// terms. +Inf t gives 0.
 static double student_t_tail2(double t, uint32_t nu)
 {
     if (!(t < HUGE_VAL)) {
         return 0.0;
     }
-    const double r = sqrt((double)nu + t * t);
+    const double r = starcal_hypot(sqrt((double)nu), t);
     const double c = sqrt((double)nu) / r;
     const double sn = t / r;
     double a;
