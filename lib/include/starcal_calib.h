@@ -214,6 +214,15 @@ typedef struct starcal_calib_config {
                                                  the residuals (default); 1 = the Cramér–Rao
                                                  bound at the stated noise */
     starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
+    uint8_t no_coarse;                      /**< ACFCM: 1 = no coarse stage; default 0: with at
+                                                 least 2 STARCAL_CALIB_COARSE_MIN_OBS star
+                                                 images the LM's pass 0 runs on every S-th
+                                                 frame of each segment (S = n_obs /
+                                                 STARCAL_CALIB_COARSE_MIN_OBS, at most
+                                                 STARCAL_CALIB_COARSE_MAX_STRIDE) and the
+                                                 solve then finishes on all star images
+                                                 (starcal_lm_problem_t.coarse): same minimum,
+                                                 fewer full sweeps */
     /* gates */
     double residual_factor;                 /**< default 2.0 */
     double residual_floor_px;               /**< default 0.02 */
@@ -269,6 +278,13 @@ typedef struct starcal_calib_result_s {
     double residual_chi2_dof;           /**< gyro_map: Σ|r|²/(rows − free parameters) */
     double increment_chi2_dof;          /**< gyro_map: Σ|δ_k − δ_{k−1}|²/q_k / (3 links) */
 } starcal_calib_result_t;
+
+/** Star images per coarse-stage subset (see starcal_calib_config_t.no_coarse). */
+#define STARCAL_CALIB_COARSE_MIN_OBS 1500u
+/** Largest frame stride of the coarse stage. */
+#define STARCAL_CALIB_COARSE_MAX_STRIDE 16u
+/** Runs of the coarse stage: one per chosen frame (stride >= 2). */
+#define STARCAL_CALIB_COARSE_MAX_RUNS (STARCAL_MAX_CALIB_FRAMES / 2u + STARCAL_MAX_CALIB_SEGMENTS)
 
 /** Stars per frame used by IAICM (2n-3 angles fit one LM block). */
 #define STARCAL_CALIB_IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
@@ -328,6 +344,7 @@ typedef struct starcal_calib {
     double prep_store[192];       /* model terms at prep_x (private layout) */
     double fcache_store[96];      /* frame-level model terms (private layout) */
     double chain_m[STARCAL_LM_FACT_CHAIN * STARCAL_MAX_LM_PARAMS]; /* frame chain in LM columns */
+    starcal_lm_range_t coarse[STARCAL_CALIB_COARSE_MAX_RUNS]; /* coarse-stage frames' star images */
     uint32_t chain_stamp;         /* frame-cache stamp chain_m was built for */
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;

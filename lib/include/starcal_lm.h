@@ -32,7 +32,11 @@
  * measures F(x0) and the scale's RMS; problems without local parameters).
  *
  * A rejected trial ends a pass as converged when its predicted decrease is below 1e-15 F
- * and its actual change within the rounding noise of F (1e-12 F).
+ * and its actual change within the rounding noise of F (1e-12 F). A pass also ends as
+ * converged at x, without evaluating another trial, when the undamped Gauss–Newton step
+ * there is shorter than `step_sigma_tol` standard deviations (Boyd & Vandenberghe,
+ * "Convex optimization" 2004, §9.5.1: the Newton decrement gᵀH⁻¹g = hᵀHh as a stopping
+ * rule, measured here in the metric of the covariance the solver reports).
  *
  * Star images that share a rotation chain can be given in factored form
  * (starcal_lm_block_t): their normal-equation terms are accumulated in a small packed
@@ -70,7 +74,9 @@ typedef enum starcal_lm_loss {
 typedef enum starcal_lm_stop {
     STARCAL_LM_STOP_NONE = 0,       /**< still running / never ran */
     STARCAL_LM_STOP_GRADIENT = 1,   /**< max |g_i| sqrt(D_ii)^-1 <= gradient_tol */
-    STARCAL_LM_STOP_STEP = 2,       /**< |D^1/2 h| <= step_tol (|D^1/2 x| + step_tol) */
+    STARCAL_LM_STOP_STEP = 2,       /**< |D^1/2 h| <= step_tol (|D^1/2 x| + step_tol), or the
+                                         Gauss–Newton step at x is below step_sigma_tol
+                                         standard deviations (see the options) */
     STARCAL_LM_STOP_COST = 3,       /**< relative cost decrease <= cost_tol */
     STARCAL_LM_STOP_MAX_ITER = 4,   /**< max_iterations reached */
     STARCAL_LM_STOP_DIVERGED = 5,   /**< damping exceeded 1e32 or the cost became non-finite */
@@ -88,6 +94,13 @@ typedef struct starcal_lm_options {
     double loss_k;             /**< c = loss_k s sqrt(m_b); default 2.0 (2 % of Gaussian 2-row blocks down-weighted) */
     double reject_sigma;       /**< reject |r_b| > reject_sigma s sqrt(m_b); 0 = off; default 5 */
     uint32_t max_passes;       /**< robust passes after pass 0, 0..20; default 4 */
+    double step_sigma_tol;     /**< stop a pass at x when the undamped Gauss–Newton step h
+                                    (H h = -g) has Mahalanobis length
+                                    sqrt(hᵀ (H_data / σ̂² + H_prior) h) <= step_sigma_tol,
+                                    i.e. x is that many standard deviations (the reported
+                                    covariance's) from the minimum of the local model;
+                                    σ̂² = sum w r² / (rows - n_free); not used while σ̂² = 0;
+                                    default 1e-5, 0 = off, finite, >= 0 */
 } starcal_lm_options_t;
 
 /** Parameter definition: initial value, fixed flag and optional Gaussian prior. */
@@ -143,6 +156,12 @@ typedef struct starcal_lm_block {
 typedef starcal_status_t (*starcal_lm_eval_fn)(void *user, uint32_t b, const double *x,
                                               int want_jacobian, starcal_lm_block_t *out);
 
+/** A run of consecutive blocks [first, first + count). */
+typedef struct starcal_lm_range {
+    uint32_t first; /**< first block */
+    uint32_t count; /**< blocks in the run, >= 1 */
+} starcal_lm_range_t;
+
 /** Problem: sizes and the parameter table. */
 typedef struct starcal_lm_problem {
     uint32_t n_params;  /**< 1..STARCAL_LM_NMAX */
@@ -155,11 +174,12 @@ typedef struct starcal_lm_problem {
 typedef struct starcal_lm_result_s {
     starcal_lm_stop_t stop;        /**< stop reason of the last pass */
     uint32_t iterations;           /**< accepted + rejected LM iterations, all passes */
+    uint32_t coarse_iterations;    /**< of which in the coarse stage (on a block subset) */
     uint32_t passes;               /**< robust passes run after pass 0 */
     uint32_t n_params;             /**< as in the problem */
     uint32_t n_free;               /**< parameters not fixed */
     double x[STARCAL_LM_NMAX];     /**< solution */
-    double initial_cost;           /**< F(x0) */
+    double initial_cost;           /**< F(x0) (over the coarse blocks with a coarse stage) */
     double final_cost;             /**< F(x) */
     double gradient_max_norm;      /**< max scaled |g_i| at x */
     double sigma2_hat;             /**< sum w r^2 / (rows - n_free - 3 groups used) */
@@ -235,6 +255,12 @@ typedef struct starcal_lm {
     uint32_t trial_is_initial;
     uint32_t pass0_scaled;
     uint32_t first_no_j;        /* 1: the first sweep at x0 evaluates residuals only */
+    const starcal_lm_range_t *coarse; /* coarse-stage runs (starcal_lm_set_coarse) */
+    uint32_t n_coarse;
+    uint32_t started;           /* 1 once a step has run */
+    uint32_t coarse_on;         /* 1: sweeps run over the coarse runs only (coarse stage) */
+    uint32_t after_coarse;      /* 1: the coarse stage has ended (damping warm start) */
+    uint32_t coarse_run;        /* current run of prob.coarse in a coarse sweep */
     double scale;
     double rms_component;
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];
@@ -258,6 +284,27 @@ typedef struct starcal_lm {
  */
 STARCAL_WUR starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *opt,
                                             const starcal_lm_problem_t *prob);
+
+/**
+ * @brief Give the solve a coarse stage: pass 0 then runs only on the blocks of `runs`
+ * (caller-owned; read during the solve, so it must stay valid like a block's chain_m),
+ * from x0 to its own convergence, and the solve continues on all blocks from that point
+ * (the robust passes' scale, rejection and re-solve, or for plain least squares a
+ * re-solve) with the full convergence tests, so the answer is the minimum over all
+ * blocks; only the far-from-minimum iterations cost less than a full sweep. With a
+ * robust loss the scale of pass 1 is then measured (on all blocks) at the coarse
+ * solution. Call after starcal_lm_init and before the first starcal_lm_step.
+ * @param lm initialised context, non-NULL.
+ * @param runs n ascending, non-overlapping runs inside n_blocks, each count >= 1;
+ *        non-NULL when n > 0.
+ * @param n 0 (no coarse stage) .. n_blocks. Also 0 in effect with a robust loss and
+ *        max_passes 0 (the stage needs a full-data pass after it).
+ * @return STARCAL_OK, STARCAL_ERR_NULL, STARCAL_ERR_NOT_INIT, STARCAL_ERR_STATE (a step
+ *         has run), STARCAL_ERR_RANGE (a run out of order, empty or outside the blocks;
+ *         the context is then unchanged).
+ */
+STARCAL_WUR starcal_status_t starcal_lm_set_coarse(starcal_lm_t *lm, const starcal_lm_range_t *runs,
+                                                  uint32_t n);
 
 /**
  * @brief Advance the solve by at most `max_blocks` callback evaluations (plus O(n^3)

@@ -1148,6 +1148,33 @@ static uint32_t add_slot(starcal_calib_t *c, starcal_lm_problem_t *p, uint32_t s
     return 1;
 }
 
+// Coarse stage of the LM (starcal_lm_problem_t.coarse): the star images of every S-th
+// frame of each segment, counted from its reference frame, S = n_obs / COARSE_MIN_OBS
+// capped at COARSE_MAX_STRIDE; none below S = 2. The frames spread over the whole window,
+// so the subset sees every rotation axis the data see.
+static uint32_t coarse_runs(starcal_calib_t *c)
+{
+    uint32_t stride = c->data.n_obs / STARCAL_CALIB_COARSE_MIN_OBS;
+    if (stride > STARCAL_CALIB_COARSE_MAX_STRIDE) {
+        stride = STARCAL_CALIB_COARSE_MAX_STRIDE;
+    }
+    uint32_t n = 0;
+    if (stride < 2u) {
+        return 0;
+    }
+    for (uint32_t k = 0; k < c->data.n_frames; ++k) {
+        const starcal_calib_frame_t *fr = &c->data.frames[k];
+        const uint32_t ref = c->seg_ref[fr->segment];
+        if ((k - ref) % stride != 0u || fr->n_obs == 0u || n >= STARCAL_CALIB_COARSE_MAX_RUNS) {
+            continue;
+        }
+        c->coarse[n].first = fr->first_obs;
+        c->coarse[n].count = fr->n_obs;
+        ++n;
+    }
+    return n;
+}
+
 // Builds the parameter map and the LM problem; called after the INIT sweep.
 static starcal_status_t build_problem(starcal_calib_t *c)
 {
@@ -1207,11 +1234,17 @@ static starcal_status_t build_problem(starcal_calib_t *c)
     p.n_params = c->n_lm;
     p.n_local = (m == STARCAL_CALIB_BA) ? 3u : 0u;
     p.n_blocks = (m == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
+
     c->last_frame = -1;
     c->last_block = 0;
     c->prep_gen = 0;
     ((fcache_t *)(void *)c->fcache_store)->gen = 0;
-    return starcal_lm_init(&c->lm, &c->cfg.lm, &p);
+    const starcal_status_t st = starcal_lm_init(&c->lm, &c->cfg.lm, &p);
+    if (st != STARCAL_OK || m != STARCAL_CALIB_ACFCM || c->cfg.no_coarse) {
+        return st;
+    }
+    // The runs are built from validated frames (ascending, inside n_obs): cannot fail.
+    return starcal_lm_set_coarse(&c->lm, c->coarse, coarse_runs(c));
 }
 
 starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_config_t *cfg,

@@ -38,6 +38,7 @@ void starcal_lm_options_default(starcal_lm_options_t *opt)
     opt->loss_k = 2.0;
     opt->reject_sigma = 5.0;
     opt->max_passes = 4;
+    opt->step_sigma_tol = 1e-5;
 }
 
 static int is_finite(double v)
@@ -53,6 +54,32 @@ static void bit_set(uint8_t *bits, uint32_t i)
 static int bit_get(const uint8_t *bits, uint32_t i)
 {
     return (bits[i >> 3] >> (i & 7u)) & 1;
+}
+
+// Start a sweep over the blocks (the coarse runs only during the coarse stage).
+static void sweep_reset(starcal_lm_t *lm)
+{
+    lm->coarse_run = 0;
+    lm->next_block = lm->coarse_on ? lm->coarse[0].first : 0u;
+}
+
+// 1 when the sweep has passed its last block; in the coarse stage next_block then moves
+// to the next run when it has left the current one.
+static int sweep_end(starcal_lm_t *lm)
+{
+    if (!lm->coarse_on) {
+        return (lm->next_block >= lm->prob.n_blocks) ? 1 : 0;
+    }
+    const starcal_lm_range_t *r = &lm->coarse[lm->coarse_run];
+    if (lm->next_block < r->first + r->count) {
+        return 0;
+    }
+    ++lm->coarse_run;
+    if (lm->coarse_run >= lm->n_coarse) {
+        return 1;
+    }
+    lm->next_block = lm->coarse[lm->coarse_run].first;
+    return 0;
 }
 
 starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *opt,
@@ -72,6 +99,7 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     }
     if (!is_finite(o.gradient_tol) || !is_finite(o.step_tol) || !is_finite(o.cost_tol) ||
         !is_finite(o.initial_tau) || !is_finite(o.loss_k) || !is_finite(o.reject_sigma) ||
+        !is_finite(o.step_sigma_tol) || o.step_sigma_tol < 0.0 ||
         o.gradient_tol < 0.0 || o.step_tol < 0.0 || o.cost_tol < 0.0 ||
         !(o.initial_tau > 0.0) || o.initial_tau > 1e6 || !(o.loss_k > 0.0) ||
         o.reject_sigma < 0.0) {
@@ -653,6 +681,48 @@ static double diag_or_one(const starcal_lm_t *lm, uint32_t i)
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why);
 static void start_scale(starcal_lm_t *lm);
 
+// 1 when the undamped Gauss–Newton step at x, H h = -g, is shorter than step_sigma_tol
+// standard deviations: hᵀ (H_data / σ̂² + H_prior) h <= tol², with H_data = H - H_prior and
+// σ̂² = sum w r² / (rows - n_free) as in finalize (Newton decrement, Boyd & Vandenberghe
+// 2004 §9.5.1, in the covariance's metric). 0 when the test is off, σ̂² is not positive or
+// H is not positive definite (the other tests then decide).
+static int gn_step_negligible(starcal_lm_t *lm)
+{
+    const double tol = lm->opt.step_sigma_tol;
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    const uint32_t nf = free_index(lm, idx);
+    const double dof = (double)lm->rows - (double)nf - (double)lm->groups * lm->prob.n_local;
+    const double s2 = (dof > 0.0) ? lm->wr2_at_x / dof : 0.0;
+    if (!(tol > 0.0) || !(s2 > 0.0) || !is_finite(s2)) {
+        return 0;
+    }
+    double *a_m = lm->work;
+    double rhs[STARCAL_LM_NMAX];
+    for (uint32_t a = 0; a < nf; ++a) {
+        for (uint32_t b = 0; b < nf; ++b) {
+            a_m[a * nf + b] = lm->hmat[idx[a] * n + idx[b]];
+        }
+        rhs[a] = -lm->gvec[idx[a]];
+    }
+    if (starcal_mat_cholesky(nf, a_m) != STARCAL_OK) {
+        return 0;
+    }
+    double h[STARCAL_LM_NMAX];
+    starcal_mat_chol_solve(nf, a_m, rhs, h);
+    double q = 0.0;
+    for (uint32_t a = 0; a < nf; ++a) {
+        double hh = 0.0;
+        for (uint32_t b = 0; b < nf; ++b) {
+            hh += lm->hmat[idx[a] * n + idx[b]] * h[b];
+        }
+        const double pi = lm->prior_info[idx[a]];
+        // hᵀ H h split into the data part (scaled by 1/σ̂²) and the prior part.
+        q += h[a] * ((hh - pi * h[a]) / s2 + pi * h[a]);
+    }
+    return (is_finite(q) && q <= tol * tol) ? 1 : 0;
+}
+
 // Compute the next trial step, raising mu while the damped matrix is not positive
 // definite. Ends the pass on a tiny step or on divergence.
 static void next_trial(starcal_lm_t *lm)
@@ -690,7 +760,7 @@ static void next_trial(starcal_lm_t *lm)
         }
         lm->trial_is_initial = 0;
         lm->phase = PH_EVAL;
-        lm->next_block = 0;
+        sweep_reset(lm);
         acc_reset(lm);
         return;
     }
@@ -726,7 +796,7 @@ static void eval_done(starcal_lm_t *lm)
         take_acc(lm);
         const int had_j = !lm->first_no_j;
         lm->first_no_j = 0;
-        if (lm->pass == 0 && !lm->pass0_scaled) {
+        if (lm->pass == 0 && !lm->pass0_scaled && !lm->after_coarse) {
             lm->res.initial_cost = lm->cost;
             if (lm->opt.loss != STARCAL_LM_LOSS_NONE && lm->r2_at_x > 0.0) {
                 // Robust scale at x0 before the first solve.
@@ -738,7 +808,7 @@ static void eval_done(starcal_lm_t *lm)
         if (!had_j) {
             // The first sweep built no normal equations (see first_no_j): build them.
             lm->phase = PH_EVAL;
-            lm->next_block = 0;
+            sweep_reset(lm);
             acc_reset(lm);
             return;
         }
@@ -748,13 +818,17 @@ static void eval_done(starcal_lm_t *lm)
         // only falls by 1/3 per step and the ill-conditioned directions need ~8 steps to
         // open up again. This changes the path, not the minimum the pass converges to.
         lm->mu = lm->opt.initial_tau;
-        if (lm->pass > 0 && lm->mu_last > 0.0 && lm->mu_last < lm->mu) {
+        if ((lm->pass > 0 || lm->after_coarse) && lm->mu_last > 0.0 && lm->mu_last < lm->mu) {
             lm->mu = lm->mu_last;
         }
         lm->nu = 2.0;
         lm->iter_in_pass = 0;
         if (grad_norm(lm) <= lm->opt.gradient_tol) {
             finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
+            return;
+        }
+        if (gn_step_negligible(lm)) {
+            finish_pass(lm, STARCAL_LM_STOP_STEP);
             return;
         }
         next_trial(lm);
@@ -790,6 +864,10 @@ static void eval_done(starcal_lm_t *lm)
             finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
             return;
         }
+        if (gn_step_negligible(lm)) {
+            finish_pass(lm, STARCAL_LM_STOP_STEP);
+            return;
+        }
     } else {
         // A trial that does not decrease F: if the predicted decrease is itself at
         // rounding level of F, we are at the minimum. The change |F(x+h) - F(x)| is then
@@ -815,7 +893,7 @@ static void start_scale(starcal_lm_t *lm)
     memset(lm->hist, 0, sizeof lm->hist);
     lm->hist_count = 0;
     lm->phase = PH_SCALE;
-    lm->next_block = 0;
+    sweep_reset(lm);
 }
 
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
@@ -824,6 +902,26 @@ static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
     lm->mu_last = lm->mu;
     const int robust_on =
         (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (lm->coarse_on && why != STARCAL_LM_STOP_FAILED) {
+        // End of the coarse stage (however it stopped: x is its best point): continue on
+        // all blocks from x, with the robust passes (scale at x, rejection, re-solve) or,
+        // for plain least squares, a re-solve of pass 0.
+        lm->coarse_on = 0;
+        lm->after_coarse = 1;
+        lm->res.coarse_iterations = lm->res.iterations;
+        if (robust_on) {
+            ++lm->pass;
+            start_scale(lm);
+            return;
+        }
+        lm->phase = PH_EVAL;
+        lm->trial_is_initial = 1;
+        sweep_reset(lm);
+        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+        acc_reset(lm);
+        return;
+    }
+    lm->coarse_on = 0;
     if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED ||
         why == STARCAL_LM_STOP_MAX_ITER || !robust_on ||
         lm->pass >= lm->opt.max_passes || !(lm->r2_at_x > 0.0)) {
@@ -851,7 +949,7 @@ static void scale_done(starcal_lm_t *lm)
     }
     lm->scale = 1.4826 * med;
     lm->new_rejects = 0;
-    lm->next_block = 0;
+    sweep_reset(lm);
     if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
         lm->phase = PH_REJECT;
     } else {
@@ -873,7 +971,7 @@ static void reject_done(starcal_lm_t *lm)
     }
     lm->phase = PH_EVAL;
     lm->trial_is_initial = 1;
-    lm->next_block = 0;
+    sweep_reset(lm);
     memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
     acc_reset(lm);
 }
@@ -975,6 +1073,47 @@ static void finalize(starcal_lm_t *lm)
     lm->phase = PH_DONE;
 }
 
+starcal_status_t starcal_lm_set_coarse(starcal_lm_t *lm, const starcal_lm_range_t *runs,
+                                       uint32_t n)
+{
+    if (lm == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (lm->magic != LM_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if (lm->started) {
+        return STARCAL_ERR_STATE;
+    }
+    if (n > 0 && runs == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (n > lm->prob.n_blocks) {
+        return STARCAL_ERR_RANGE;
+    }
+    uint32_t next = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const starcal_lm_range_t *r = &runs[i];
+        if (r->count < 1 || r->first < next || r->first >= lm->prob.n_blocks ||
+            r->count > lm->prob.n_blocks - r->first) {
+            return STARCAL_ERR_RANGE;
+        }
+        next = r->first + r->count;
+    }
+    // The coarse stage ends in a full-data re-solve: with a robust loss that is pass 1,
+    // so it needs max_passes >= 1.
+    const int robust =
+        (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (robust && lm->opt.max_passes == 0) {
+        n = 0;
+    }
+    lm->coarse = runs;
+    lm->n_coarse = n;
+    lm->coarse_on = (n > 0) ? 1u : 0u;
+    sweep_reset(lm);
+    return STARCAL_OK;
+}
+
 starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void *user,
                                  uint32_t max_blocks)
 {
@@ -990,17 +1129,17 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
     if (lm->phase == PH_DONE) {
         return STARCAL_ERR_STATE;
     }
-    const uint32_t nb = lm->prob.n_blocks;
     uint32_t budget = max_blocks;
+    lm->started = 1;
     // Each loop turn either evaluates one block or completes a phase; phases complete at
     // most a bounded number of times per block budget (each needs a full sweep first).
     for (uint32_t guard = 0; guard < max_blocks + 8u; ++guard) {
         if (lm->phase == PH_DONE) {
             return STARCAL_OK;
         }
-        if (lm->next_block >= nb) {
+        if (sweep_end(lm)) {
             const uint32_t ph = lm->phase;
-            lm->next_block = 0;
+            sweep_reset(lm);
             if (ph == PH_EVAL) {
                 eval_done(lm);
             } else if (ph == PH_SCALE) {

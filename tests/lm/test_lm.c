@@ -259,7 +259,10 @@ static void test_fixed_and_prior(void **state)
     const double sig = 0.01;
     p.param[0].prior_mean = mu;
     p.param[0].prior_sigma = sig;
-    const starcal_lm_options_t o = plain_options();
+    starcal_lm_options_t o = plain_options();
+    // Noise-free data: σ̂ comes only from the prior's pull, and the solver's default stop
+    // at 1e-5 of the reported σ of a is looser than TOL_PRIOR; converge to round-off.
+    o.step_sigma_tol = 0.0;
     assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
     assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
     const starcal_lm_result_t *r = starcal_lm_result(&g_lm);
