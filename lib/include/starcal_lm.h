@@ -266,6 +266,7 @@ typedef struct starcal_lm {
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];
     uint32_t hist_count;
     double hist_max;
+    double hist_t2r_max;        /* largest |r_b|²/m_b of the scale sweep */
     uint32_t new_rejects;
     uint32_t n_rejected;
     uint8_t rejected[(STARCAL_MAX_LM_BLOCKS + 7) / 8];

@@ -25,7 +25,8 @@ enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3, PH_MAP = 4 };
 #define K_PI 3.14159265358979323846
 #define DEG (K_PI / 180.0)
 #define REFIT_ITERS 8
-#define REFIT_TOL_RAD 1e-13
+#define REFIT_TOL_RAD 1e-13       /* BA's per-frame attitudes (variable projection) */
+#define REFIT_START_TOL_RAD 1e-9  /* init and statistics refits (4e-6 px at f/pitch 4000 px) */
 #define IAICM_MAX_STARS STARCAL_CALIB_IAICM_MAX_STARS
 #define HANDEYE_MIN_ANGLE_RAD (2.0 * DEG)
 
@@ -187,11 +188,23 @@ static int obs_rejected(const starcal_calib_t *c, uint32_t i)
 
 /* ---- per-frame attitude refit (BA elimination, IAICM residual, no_improvement) ------ */
 
+// Outputs of refit_frame (each optional).
+typedef struct {
+    double ss;       // += squared residuals [px²] at the refit attitude
+    uint32_t n;      // += star images in ss
+    double worst_px; // largest residual of the last evaluated pass [px] (1e300: a star
+                     // image without a direction or not imaged)
+    uint32_t worst;  // its star image
+} refit_out_t;
+
 // Gauss–Newton for C_SI of frame k on the pixel residuals of its usable star images:
-// left perturbation C ← exp([δx]) C, ∂s/∂δ = -[s x]. Adds the squared residuals [px²]
-// at the final attitude to *ss and the count to *n when they are non-NULL.
+// left perturbation C ← exp([δx]) C, ∂s/∂δ = -[s x]. Stops when the step is below `tol`
+// [rad] or after REFIT_ITERS steps. With `out`, its sums get the squared residuals at the
+// final attitude: after a converged step the Gauss–Newton prediction SS + gᵀδ (δ = -H⁻¹g,
+// g = Σ Jᵀr, the minimum of the local quadratic model; its error is of higher order in
+// |δ| < tol), after the iteration bound the SS of a last pass at the final attitude.
 static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, uint32_t k,
-                        double q[4], double *ss, uint32_t *n)
+                        double q[4], double tol, refit_out_t *out)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
     for (int it = 0; it <= REFIT_ITERS; ++it) {
@@ -200,6 +213,8 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
         double h[9] = {0};
         double g[3] = {0};
         double sum2 = 0.0;
+        double worst2 = -1.0;
+        uint32_t worst = 0;
         uint32_t used = 0;
         for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
             if (obs_rejected(c, i)) {
@@ -207,17 +222,27 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             }
             const starcal_calib_obs_t *o = &c->data.obs[i];
             double u[3];
-            if (star_dir(c, o, u) != STARCAL_OK) {
-                continue;
-            }
             double s[3];
-            starcal_m3_mulv(CM3(r3), u, s);
             double uv[2];
             double js[2][3];
-            if (starcal_camera_project(cam, s, uv, NULL, js) != STARCAL_OK) {
+            int ok = (star_dir(c, o, u) == STARCAL_OK) ? 1 : 0;
+            if (ok) {
+                starcal_m3_mulv(CM3(r3), u, s);
+                ok = (starcal_camera_project(cam, s, uv, NULL, js) == STARCAL_OK) ? 1 : 0;
+            }
+            if (!ok) {
+                if (worst2 < 1e300) {
+                    worst2 = 1e300;
+                    worst = i;
+                }
                 continue;
             }
             const double res[2] = {uv[0] - (double)o->u_px, uv[1] - (double)o->v_px};
+            const double e2 = res[0] * res[0] + res[1] * res[1];
+            if (e2 > worst2) {
+                worst2 = e2;
+                worst = i;
+            }
             double sk[3][3];
             starcal_m3_skew(s, sk);
             double jr[2][3];
@@ -234,18 +259,20 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
                     }
                 }
             }
-            sum2 += res[0] * res[0] + res[1] * res[1];
+            sum2 += e2;
             ++used;
+        }
+        if (out != NULL) {
+            out->worst_px = (worst2 >= 1e300) ? 1e300 : sqrt(fmax(worst2, 0.0));
+            out->worst = worst;
         }
         if (used < 2) {
             return;
         }
         if (it == REFIT_ITERS) {
-            if (ss != NULL) {
-                *ss += sum2;
-            }
-            if (n != NULL) {
-                *n += used;
+            if (out != NULL) {
+                out->ss += sum2;
+                out->n += used;
             }
             return;
         }
@@ -265,8 +292,12 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
         if (starcal_q_normalize(qn, q) != STARCAL_OK) {
             return;
         }
-        if (starcal_v3_norm(d) < REFIT_TOL_RAD) {
-            it = REFIT_ITERS - 1; // one more pass to collect the residuals
+        if (starcal_v3_norm(d) < tol) {
+            if (out != NULL) {
+                out->ss += fmax(sum2 + g[0] * d[0] + g[1] * d[1] + g[2] * d[2], 0.0);
+                out->n += used;
+            }
+            return;
         }
     }
 }
@@ -965,7 +996,7 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
     } else {
         const uint32_t k = c->data.obs[b].frame;
         if ((int32_t)k != c->last_frame || b <= c->last_block) {
-            refit_frame(c, &pp->cam, k, c->q_si[k], NULL, NULL);
+            refit_frame(c, &pp->cam, k, c->q_si[k], REFIT_TOL_RAD, NULL);
             c->last_frame = (int32_t)k;
         }
         c->last_block = b;
@@ -1449,41 +1480,21 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
     }
     double q[4] = {1.0, 0.0, 0.0, 0.0};
     if (used >= 2 && horn_quat(CM3(s3), q) == STARCAL_OK) {
-        refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        refit_out_t ro;
+        memset(&ro, 0, sizeof ro);
+        refit_frame(c, &c->init_model.camera, k, q, REFIT_START_TOL_RAD, &ro);
         // Gross-outlier screen: drop the worst star image while it is further than
-        // prescreen_px from the fit and refit (at most a third of the frame).
+        // prescreen_px from the fit (its residual in the refit's last pass, within
+        // REFIT_START_TOL_RAD of the final attitude) and refit (at most a third of the
+        // frame).
         for (uint32_t round = 0; c->cfg.prescreen_px > 0.0 && round < used / 3u; ++round) {
-            double worst = 0.0;
-            uint32_t wi = 0;
-            double r3[3][3];
-            starcal_q_to_m3(q, r3);
-            for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
-                if (obs_rejected(c, i)) {
-                    continue;
-                }
-                const starcal_calib_obs_t *o = &c->data.obs[i];
-                double u[3];
-                double e = 1e300;
-                if (star_dir(c, o, u) == STARCAL_OK) {
-                    double s[3];
-                    double uv[2];
-                    starcal_m3_mulv(CM3(r3), u, s);
-                    if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
-                        STARCAL_OK) {
-                        e = starcal_hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
-                    }
-                }
-                if (e > worst) {
-                    worst = e;
-                    wi = i;
-                }
-            }
-            if (!(worst > c->cfg.prescreen_px)) {
+            if (!(ro.worst_px > c->cfg.prescreen_px)) {
                 break;
             }
+            const uint32_t wi = ro.worst;
             c->prescreen_bad[wi >> 3] = (uint8_t)(c->prescreen_bad[wi >> 3] | (1u << (wi & 7u)));
             ++c->n_prescreen_bad;
-            refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+            refit_frame(c, &c->init_model.camera, k, q, REFIT_START_TOL_RAD, &ro);
         }
     }
     memcpy(c->q_si[k], q, sizeof q);
@@ -1608,19 +1619,23 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
             starcal_q_mul(qsg, dq, t);
             starcal_q_mul(t, qsgc, t2);
             starcal_q_mul(t2, qri, q);
+            if (fcl.gen == 1u && fcl.k == k && fcl.per_frame) {
+                // The model's own attitude of the frame (bias and time offset applied):
+                // the refit's minimum is the same, reached in fewer steps.
+                starcal_q_from_m3(CM3(fcl.ch.ck), q);
+            }
         } else {
             memcpy(q, c->q_si[k], sizeof q);
         }
-        double ss = 0.0;
-        uint32_t cnt = 0;
-        refit_frame(c, &p->cam, k, q, &ss, &cnt);
-        c->post[POST_REFIT_SS] += ss;
-        c->post[POST_REFIT_N] += (double)cnt;
-        ss = 0.0;
-        cnt = 0;
-        refit_frame(c, &c->installed.camera, k, c->q_si_inst[k], &ss, &cnt);
-        c->post[POST_INST_SS] += ss;
-        c->post[POST_INST_N] += (double)cnt;
+        refit_out_t ro;
+        memset(&ro, 0, sizeof ro);
+        refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+        c->post[POST_REFIT_SS] += ro.ss;
+        c->post[POST_REFIT_N] += (double)ro.n;
+        memset(&ro, 0, sizeof ro);
+        refit_frame(c, &c->installed.camera, k, c->q_si_inst[k], REFIT_START_TOL_RAD, &ro);
+        c->post[POST_INST_SS] += ro.ss;
+        c->post[POST_INST_N] += (double)ro.n;
     }
     if (!gyro) {
         return;

@@ -885,6 +885,7 @@ static void eval_done(starcal_lm_t *lm)
 }
 
 static void finalize(starcal_lm_t *lm);
+static void reject_done(starcal_lm_t *lm);
 
 static void start_scale(starcal_lm_t *lm)
 {
@@ -892,6 +893,7 @@ static void start_scale(starcal_lm_t *lm)
     lm->hist_max = 10.0 * lm->rms_component;
     memset(lm->hist, 0, sizeof lm->hist);
     lm->hist_count = 0;
+    lm->hist_t2r_max = 0.0;
     lm->phase = PH_SCALE;
     sweep_reset(lm);
 }
@@ -950,8 +952,14 @@ static void scale_done(starcal_lm_t *lm)
     lm->scale = 1.4826 * med;
     lm->new_rejects = 0;
     sweep_reset(lm);
-    if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+    const double lim = lm->opt.reject_sigma * lm->scale;
+    if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0 &&
+        !(lm->hist_t2r_max <= lim * lim)) {
         lm->phase = PH_REJECT;
+    } else if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+        // The scale sweep saw every block's |r_b|²/m_b at x: none is above the rejection
+        // bound, so the rejection sweep (same x, same test) would reject nothing.
+        reject_done(lm);
     } else {
         lm->phase = PH_EVAL;
         lm->trial_is_initial = 1;
@@ -1217,6 +1225,10 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
             }
             fold_block(lm, blk, want_j);
         } else if (lm->phase == PH_SCALE) {
+            const double t2r = block_sq(blk) / (double)blk->rows;
+            if (t2r > lm->hist_t2r_max) {
+                lm->hist_t2r_max = t2r;
+            }
             for (uint32_t r = 0; r < blk->rows; ++r) {
                 const double a = fabs(blk->r[r]);
                 uint32_t k = STARCAL_LM_HIST_BINS;
