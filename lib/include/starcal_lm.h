@@ -101,6 +101,12 @@ typedef struct starcal_lm_options {
                                     covariance's) from the minimum of the local model;
                                     σ̂² = sum w r² / (rows - n_free); not used while σ̂² = 0;
                                     default 1e-5, 0 = off, finite, >= 0 */
+    uint32_t reuse_h;          /**< 1 (default): in a re-solve on all blocks (robust pass >= 1,
+                                    or the pass after a coarse stage; no local parameters)
+                                    the trials accumulate F and g only and keep the H of the
+                                    pass's last full sweep while each step is at least 10x
+                                    shorter (scaled) than the one before; a full sweep at x
+                                    renews H before the pass ends; 0 = every sweep builds H */
 } starcal_lm_options_t;
 
 /** Parameter definition: initial value, fixed flag and optional Gaussian prior. */
@@ -260,7 +266,12 @@ typedef struct starcal_lm {
     uint32_t started;           /* 1 once a step has run */
     uint32_t coarse_on;         /* 1: sweeps run over the coarse runs only (coarse stage) */
     uint32_t after_coarse;      /* 1: the coarse stage has ended (damping warm start) */
-    uint32_t coarse_run;        /* current run of prob.coarse in a coarse sweep */
+    uint32_t coarse_run;        /* current run of the coarse runs in a coarse sweep */
+    uint32_t gonly;             /* 1: the current EVAL sweep accumulates F and g only */
+    uint32_t h_stale;           /* 1: hmat is from an earlier x than x */
+    double last_hn;             /* scaled length of the previous trial step */
+    uint32_t confirm;           /* 1: the current EVAL sweep renews H at x before a stop */
+    starcal_lm_stop_t confirm_why; /* the stop it is for */
     double scale;
     double rms_component;
     uint32_t hist[STARCAL_LM_HIST_BINS + 1];

@@ -22,6 +22,7 @@ enum {
 
 #define LM_MU_MAX 1e32
 #define LM_SINGULAR_COND 1e300
+#define LM_REUSE_CONTRACTION 0.1 /* gradient-only trials while the steps shrink this fast */
 #define LM_COST_NOISE 1e-12 /* relative rounding noise of F allowed in the minimum test */
 
 void starcal_lm_options_default(starcal_lm_options_t *opt)
@@ -39,6 +40,7 @@ void starcal_lm_options_default(starcal_lm_options_t *opt)
     opt->reject_sigma = 5.0;
     opt->max_passes = 4;
     opt->step_sigma_tol = 1e-5;
+    opt->reuse_h = 1;
 }
 
 static int is_finite(double v)
@@ -94,7 +96,7 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     } else {
         starcal_lm_options_default(&o);
     }
-    if (o.max_iterations < 1 || o.max_iterations > 10000 || o.max_passes > 20) {
+    if (o.max_iterations < 1 || o.max_iterations > 10000 || o.max_passes > 20 || o.reuse_h > 1) {
         return STARCAL_ERR_CONFIG;
     }
     if (!is_finite(o.gradient_tol) || !is_finite(o.step_tol) || !is_finite(o.cost_tol) ||
@@ -307,6 +309,22 @@ static void chain_flush(starcal_lm_t *lm)
         return;
     }
     lm->ch_open = 0;
+    if (lm->gonly) {
+        // Gradient-only sweep: g += E gd + Mᵀ gv.
+        for (uint32_t a = 0; a < lm->ch_nd; ++a) {
+            const uint32_t ia = lm->ch_col[a];
+            if (!lm->prob.param[ia].fixed) {
+                lm->acc_g[ia] += lm->ch_gz[a];
+            }
+        }
+        for (uint32_t q = 0; q < lm->ch_nm; ++q) {
+            const uint32_t i = lm->ch_mcol[q];
+            for (uint32_t v = 0; v < lm->ch_nv; ++v) {
+                lm->acc_g[i] += lm->ch_m[(size_t)v * STARCAL_LM_NMAX + i] * lm->ch_gz[lm->ch_nd + v];
+            }
+        }
+        return;
+    }
     const uint32_t n = lm->prob.n_params;
     const uint32_t nd = lm->ch_nd;
     const uint32_t nv = lm->ch_nv;
@@ -449,6 +467,15 @@ static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
     const double wr1 = two ? w * b->r[1] : 0.0;
     double *u = lm->ch_u;
     double *gz = lm->ch_gz;
+    if (lm->gonly) {
+        for (uint32_t i = 0; i < nd; ++i) {
+            gz[i] += d0[i] * wr0 + d1[i] * wr1;
+        }
+        for (uint32_t i = 0; i < nv; ++i) {
+            gz[nd + i] += v0[i] * wr0 + v1[i] * wr1;
+        }
+        return;
+    }
     for (uint32_t i = 0; i < nd; ++i) {
         const double a0 = w * d0[i];
         const double a1 = w * d1[i];
@@ -539,7 +566,12 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     if (want_j && b->factored) {
         chain_fold(lm, b, w);
     } else if (want_j) {
-        for (uint32_t r = 0; r < b->rows; ++r) {
+        for (uint32_t r = 0; lm->gonly && r < b->rows; ++r) {
+            for (uint32_t i = 0; i < n; ++i) {
+                g[i] += b->j[r][i] * (w * b->r[r]);
+            }
+        }
+        for (uint32_t r = 0; !lm->gonly && r < b->rows; ++r) {
             const double *jr = b->j[r];
             const double wr = w * b->r[r];
             // Upper triangle of H += w j jᵀ, g += w j r (rank-1 update per row).
@@ -759,6 +791,17 @@ static void next_trial(starcal_lm_t *lm)
             lm->xt[i] = lm->x[i] + lm->hstep[i];
         }
         lm->trial_is_initial = 0;
+        // Re-solves on all blocks (robust passes, the pass after a coarse stage) start
+        // near the minimum, where H changes little between the steps: their trials
+        // accumulate only F and g (quasi-Newton with the pass's H; the gain ratio still
+        // guards each step), and a full sweep at the final x renews H before the pass
+        // ends (finish_pass), so the covariance and the last step test use H at x.
+        // A step that is not at least LM_REUSE_CONTRACTION times shorter than the previous
+        // one while H is stale shows H changing faster than that: build it again.
+        const int contracting = (!lm->h_stale || hn <= LM_REUSE_CONTRACTION * lm->last_hn) ? 1 : 0;
+        lm->gonly = (lm->opt.reuse_h && lm->prob.n_local == 0 && contracting &&
+                     (lm->pass > 0 || lm->after_coarse)) ? 1u : 0u;
+        lm->last_hn = hn;
         lm->phase = PH_EVAL;
         sweep_reset(lm);
         acc_reset(lm);
@@ -771,7 +814,10 @@ static void take_acc(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     memcpy(lm->x, lm->xt, sizeof(double) * n);
-    memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
+    if (!lm->gonly) {
+        memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
+    }
+    lm->h_stale = lm->gonly;
     memcpy(lm->gvec, lm->acc_g, sizeof(double) * n);
     lm->cost = lm->acc_cost;
     lm->r2_at_x = lm->acc_r2;
@@ -787,6 +833,21 @@ static void eval_done(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     acc_finish(lm, lm->xt);
+    if (lm->confirm) {
+        // Full sweep at x after gradient-only steps: fresh H (and the same F and g).
+        lm->confirm = 0;
+        if (!is_finite(lm->acc_cost) || lm->acc_rows == 0) {
+            finish_pass(lm, STARCAL_LM_STOP_FAILED);
+            return;
+        }
+        take_acc(lm);
+        if (lm->confirm_why == STARCAL_LM_STOP_STEP && !gn_step_negligible(lm)) {
+            next_trial(lm);
+            return;
+        }
+        finish_pass(lm, lm->confirm_why);
+        return;
+    }
     if (lm->trial_is_initial) {
         if (!is_finite(lm->acc_cost) || lm->acc_rows == 0) {
             take_acc(lm);
@@ -900,6 +961,18 @@ static void start_scale(starcal_lm_t *lm)
 
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
+    lm->gonly = 0;
+    if (lm->h_stale && why != STARCAL_LM_STOP_FAILED) {
+        // H is from an earlier point: one full sweep at x first (see eval_done).
+        lm->confirm = 1;
+        lm->confirm_why = why;
+        lm->phase = PH_EVAL;
+        lm->trial_is_initial = 0;
+        sweep_reset(lm);
+        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+        acc_reset(lm);
+        return;
+    }
     lm->res.stop = why;
     lm->mu_last = lm->mu;
     const int robust_on =
