@@ -278,6 +278,12 @@ typedef struct starcal_lm {
     uint32_t hist_count;
     double hist_max;
     double hist_t2r_max;        /* largest |r_b|²/m_b of the scale sweep */
+    uint32_t thist[STARCAL_LM_HIST_BINS + 1]; /* histogram of the evaluation sweep */
+    uint32_t thist_count;
+    double thist_max;           /* its range (0: none) */
+    double thist_t2r_max;
+    uint32_t thist_full;        /* 1: over all blocks (not the coarse stage) */
+    uint32_t xhist_valid;       /* 1: hist holds the histogram at x (from the sweep of x) */
     uint32_t new_rejects;
     uint32_t n_rejected;
     uint8_t rejected[(STARCAL_MAX_LM_BLOCKS + 7) / 8];

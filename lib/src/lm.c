@@ -203,8 +203,38 @@ static void robust(const starcal_lm_t *lm, double t2, uint32_t rows, double *w, 
     *rho = c * c * starcal_log1p(z);
 }
 
+// Histogram of |r_i| over [0, hmax) in STARCAL_LM_HIST_BINS bins plus an overflow bin;
+// returns the block's |r_b|²/m_b (for the largest of a sweep).
+static double hist_add(uint32_t *hist, uint32_t *count, double hmax, const starcal_lm_block_t *b)
+{
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        const double a = fabs(b->r[r]);
+        uint32_t k = STARCAL_LM_HIST_BINS;
+        if (a < hmax) {
+            k = (uint32_t)(a / hmax * (double)STARCAL_LM_HIST_BINS);
+            if (k >= STARCAL_LM_HIST_BINS) {
+                k = STARCAL_LM_HIST_BINS - 1u;
+            }
+        }
+        ++hist[k];
+        ++*count;
+    }
+    return block_sq(b) / (double)b->rows;
+}
+
 static void acc_reset(starcal_lm_t *lm)
 {
+    // The residual histogram of this evaluation sweep, over the range the scale sweep at
+    // x would use (10 x the RMS component at x; 0 = unknown yet, no histogram).
+    lm->thist_max = (lm->rows > 0 && lm->r2_at_x > 0.0)
+                        ? 10.0 * sqrt(lm->r2_at_x / (double)lm->rows)
+                        : 0.0;
+    if (lm->thist_max > 0.0) {
+        memset(lm->thist, 0, sizeof lm->thist);
+    }
+    lm->thist_count = 0;
+    lm->thist_t2r_max = 0.0;
+    lm->thist_full = lm->coarse_on ? 0u : 1u;
     const uint32_t n = lm->prob.n_params;
     memset(lm->acc_h, 0, sizeof(double) * n * n);
     memset(lm->acc_g, 0, sizeof(double) * n);
@@ -818,6 +848,16 @@ static void take_acc(starcal_lm_t *lm)
         memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
     }
     lm->h_stale = lm->gonly;
+    // The sweep's residual histogram is the one a scale sweep at the new x would build
+    // (same blocks, same residuals; its range from the previous x, which after convergence
+    // differs from x's by round-off): keep it for the next pass's scale.
+    lm->xhist_valid = (lm->thist_max > 0.0 && lm->thist_full) ? 1u : 0u;
+    if (lm->xhist_valid) {
+        memcpy(lm->hist, lm->thist, sizeof lm->hist);
+        lm->hist_max = lm->thist_max;
+        lm->hist_count = lm->thist_count;
+        lm->hist_t2r_max = lm->thist_t2r_max;
+    }
     memcpy(lm->gvec, lm->acc_g, sizeof(double) * n);
     lm->cost = lm->acc_cost;
     lm->r2_at_x = lm->acc_r2;
@@ -947,10 +987,17 @@ static void eval_done(starcal_lm_t *lm)
 
 static void finalize(starcal_lm_t *lm);
 static void reject_done(starcal_lm_t *lm);
+static void scale_done(starcal_lm_t *lm);
 
 static void start_scale(starcal_lm_t *lm)
 {
     lm->rms_component = sqrt(lm->r2_at_x / (double)(lm->rows > 0 ? lm->rows : 1));
+    if (lm->xhist_valid) {
+        // The last evaluation sweep at x (all blocks) built the histogram: no scale sweep.
+        lm->xhist_valid = 0;
+        scale_done(lm);
+        return;
+    }
     lm->hist_max = 10.0 * lm->rms_component;
     memset(lm->hist, 0, sizeof lm->hist);
     lm->hist_count = 0;
@@ -1297,22 +1344,16 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
                 }
             }
             fold_block(lm, blk, want_j);
+            if (lm->thist_max > 0.0) {
+                const double t2r = hist_add(lm->thist, &lm->thist_count, lm->thist_max, blk);
+                if (t2r > lm->thist_t2r_max) {
+                    lm->thist_t2r_max = t2r;
+                }
+            }
         } else if (lm->phase == PH_SCALE) {
-            const double t2r = block_sq(blk) / (double)blk->rows;
+            const double t2r = hist_add(lm->hist, &lm->hist_count, lm->hist_max, blk);
             if (t2r > lm->hist_t2r_max) {
                 lm->hist_t2r_max = t2r;
-            }
-            for (uint32_t r = 0; r < blk->rows; ++r) {
-                const double a = fabs(blk->r[r]);
-                uint32_t k = STARCAL_LM_HIST_BINS;
-                if (a < lm->hist_max) {
-                    k = (uint32_t)(a / lm->hist_max * (double)STARCAL_LM_HIST_BINS);
-                    if (k >= STARCAL_LM_HIST_BINS) {
-                        k = STARCAL_LM_HIST_BINS - 1u;
-                    }
-                }
-                ++lm->hist[k];
-                ++lm->hist_count;
             }
         } else {
             const double t2 = block_sq(blk);
