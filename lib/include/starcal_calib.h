@@ -341,6 +341,7 @@ typedef struct starcal_calib {
     double scr_cov[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS];
     double prep_x[STARCAL_MAX_LM_PARAMS]; /* parameters the model cache was built for */
     uint32_t prep_gen;
+    uint32_t prep_sweep;          /* solver sweep the cache was last checked in */
     double prep_store[192];       /* model terms at prep_x (private layout) */
     double fcache_store[96];      /* frame-level model terms (private layout) */
     double chain_m[STARCAL_LM_FACT_CHAIN * STARCAL_MAX_LM_PARAMS]; /* frame chain in LM columns */

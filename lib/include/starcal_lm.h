@@ -152,6 +152,8 @@ typedef struct starcal_lm_block {
     double jd[STARCAL_LM_FACT_ROWS][STARCAL_LM_FACT_DIRECT];   /**< direct part */
     double jv[STARCAL_LM_FACT_ROWS][STARCAL_LM_FACT_CHAIN];    /**< chain part (rows x nv) */
     const double *chain_m; /**< M, nv rows of stride STARCAL_LM_NMAX; read when a run starts */
+    uint32_t sweep;    /**< input, set by the solver before each call: the same value in two
+                            calls of one solve means the same `x` values (a cache key) */
 } starcal_lm_block_t;
 
 /**
@@ -284,6 +286,7 @@ typedef struct starcal_lm {
     double thist_t2r_max;
     uint32_t thist_full;        /* 1: over all blocks (not the coarse stage) */
     uint32_t xhist_valid;       /* 1: hist holds the histogram at x (from the sweep of x) */
+    uint32_t sweep_id;          /* counts the sweeps (starcal_lm_block_t.sweep) */
     uint32_t new_rejects;
     uint32_t n_rejected;
     uint8_t rejected[(STARCAL_MAX_LM_BLOCKS + 7) / 8];

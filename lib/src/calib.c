@@ -972,10 +972,15 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
         return STARCAL_OK;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
-    if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
-        prepare(c, x, pc);
-        memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
-        c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+    // Within one sweep of the solver x does not change (starcal_lm_block_t.sweep): the
+    // values are compared once per sweep.
+    if (c->prep_gen == 0 || out->sweep != c->prep_sweep) {
+        if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
+            prepare(c, x, pc);
+            memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
+            c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+        }
+        c->prep_sweep = out->sweep;
     }
     const prep_t *pp = pc;
     fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
@@ -2522,6 +2527,7 @@ starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b, const 
         }
         st = (st > 0) ? STARCAL_OK : st;
     } else {
+        out->sweep = c->prep_sweep + 1u; // not the solver's: x is compared with the cache
         st = calib_eval(c, b, x, want_j, out);
         if (st == STARCAL_OK) {
             st = starcal_lm_block_densify(out, c->n_lm);

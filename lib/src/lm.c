@@ -61,6 +61,7 @@ static int bit_get(const uint8_t *bits, uint32_t i)
 // Start a sweep over the blocks (the coarse runs only during the coarse stage).
 static void sweep_reset(starcal_lm_t *lm)
 {
+    ++lm->sweep_id; // every change of x or xt is followed by a new sweep
     lm->coarse_run = 0;
     lm->next_block = lm->coarse_on ? lm->coarse[0].first : 0u;
 }
@@ -226,7 +227,10 @@ static void acc_reset(starcal_lm_t *lm)
 {
     // The residual histogram of this evaluation sweep, over the range the scale sweep at
     // x would use (10 x the RMS component at x; 0 = unknown yet, no histogram).
-    lm->thist_max = (lm->rows > 0 && lm->r2_at_x > 0.0)
+    // Built where a pass can end without another sweep: its first evaluation and the sweep
+    // renewing H (finish_pass), and in trial sweeps that build H (a pass can end there).
+    const int want = (lm->trial_is_initial || lm->confirm || !lm->gonly) ? 1 : 0;
+    lm->thist_max = (want && lm->rows > 0 && lm->r2_at_x > 0.0)
                         ? 10.0 * sqrt(lm->r2_at_x / (double)lm->rows)
                         : 0.0;
     if (lm->thist_max > 0.0) {
@@ -743,11 +747,39 @@ static double diag_or_one(const starcal_lm_t *lm, uint32_t i)
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why);
 static void start_scale(starcal_lm_t *lm);
 
+// Squared Mahalanobis length hᵀ (H_data / σ̂² + H_prior) h of a step h (n_params entries,
+// 0 on fixed parameters) in the metric of the covariance finalize reports, with H = hmat
+// and σ̂² = sum w r² / (rows - n_free); -1 when σ̂² is not positive or the value not finite.
+static double step_sigma2(const starcal_lm_t *lm, const double *h)
+{
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    const uint32_t nf = free_index(lm, idx);
+    const double dof = (double)lm->rows - (double)nf - (double)lm->groups * lm->prob.n_local;
+    const double s2 = (dof > 0.0) ? lm->wr2_at_x / dof : 0.0;
+    if (!(s2 > 0.0) || !is_finite(s2)) {
+        return -1.0;
+    }
+    double q = 0.0;
+    for (uint32_t a = 0; a < nf; ++a) {
+        double hh = 0.0;
+        for (uint32_t b = 0; b < nf; ++b) {
+            hh += lm->hmat[idx[a] * n + idx[b]] * h[idx[b]];
+        }
+        const double pi = lm->prior_info[idx[a]];
+        // hᵀ H h split into the data part (scaled by 1/σ̂²) and the prior part.
+        q += h[idx[a]] * ((hh - pi * h[idx[a]]) / s2 + pi * h[idx[a]]);
+    }
+    return is_finite(q) ? q : -1.0;
+}
+
 // 1 when the undamped Gauss–Newton step at x, H h = -g, is shorter than step_sigma_tol
 // standard deviations: hᵀ (H_data / σ̂² + H_prior) h <= tol², with H_data = H - H_prior and
 // σ̂² = sum w r² / (rows - n_free) as in finalize (Newton decrement, Boyd & Vandenberghe
 // 2004 §9.5.1, in the covariance's metric). 0 when the test is off, σ̂² is not positive or
 // H is not positive definite (the other tests then decide).
+static double step_sigma2(const starcal_lm_t *lm, const double *h);
+
 static int gn_step_negligible(starcal_lm_t *lm)
 {
     const double tol = lm->opt.step_sigma_tol;
@@ -772,17 +804,12 @@ static int gn_step_negligible(starcal_lm_t *lm)
     }
     double h[STARCAL_LM_NMAX];
     starcal_mat_chol_solve(nf, a_m, rhs, h);
-    double q = 0.0;
+    double hf[STARCAL_LM_NMAX] = {0.0};
     for (uint32_t a = 0; a < nf; ++a) {
-        double hh = 0.0;
-        for (uint32_t b = 0; b < nf; ++b) {
-            hh += lm->hmat[idx[a] * n + idx[b]] * h[b];
-        }
-        const double pi = lm->prior_info[idx[a]];
-        // hᵀ H h split into the data part (scaled by 1/σ̂²) and the prior part.
-        q += h[a] * ((hh - pi * h[a]) / s2 + pi * h[a]);
+        hf[idx[a]] = h[a];
     }
-    return (is_finite(q) && q <= tol * tol) ? 1 : 0;
+    const double q = step_sigma2(lm, hf);
+    return (q >= 0.0 && q <= tol * tol) ? 1 : 0;
 }
 
 // Compute the next trial step, raising mu while the damped matrix is not positive
@@ -1290,6 +1317,7 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
         lm->blk.rows = 0;
         lm->blk.group = 0;
         lm->blk.factored = 0;
+        lm->blk.sweep = lm->sweep_id;
         starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
         starcal_lm_block_t *blk = &lm->blk;
         if (st >= 0 && want_j && blk->factored && blk->rows > 0) {
