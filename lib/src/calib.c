@@ -1564,6 +1564,14 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     fcl.gen = 0;
     fcl.stamp = 0;
     uint32_t used = 0;
+    // ACFCM with one chain per frame (no row time): the star images are evaluated in the
+    // factored form; the gyro term and the refit's first Gauss–Newton step come from
+    // per-frame sums (see post_fused_frame).
+    const int fused = (m == STARCAL_CALIB_ACFCM && c->cfg.row_time_s == 0.0) ? 1 : 0;
+    double s_pv[7][3] = {{0.0}}; // Σ jpᵀ jv (whitened)
+    double s_vv[3][3] = {{0.0}}; // Σ jvᵀ jv
+    double s_vr[3] = {0.0};      // Σ jvᵀ r
+    double s_rr = 0.0;           // Σ |r|²
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
         if (obs_rejected(c, i)) {
             continue;
@@ -1573,7 +1581,27 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         double je[2][3];
         double jl[2][3];
         starcal_status_t st = 1;
-        if (m == STARCAL_CALIB_ACFCM) {
+        if (fused) {
+            chain_t local;
+            const chain_t *ch = NULL;
+            double jp[2][7];
+            double jv[2][3];
+            st = acfcm_star(c, p, 1u, &fcl, i, r, gyro ? jp : NULL, jv, &local, &ch);
+            if (st == STARCAL_OK) {
+                for (int a = 0; a < 2; ++a) {
+                    for (int e = 0; e < 3; ++e) {
+                        for (int q = 0; gyro && q < 7; ++q) {
+                            s_pv[q][e] += jp[a][q] * jv[a][e];
+                        }
+                        for (int f = 0; f < 3; ++f) {
+                            s_vv[e][f] += jv[a][e] * jv[a][f];
+                        }
+                        s_vr[e] += jv[a][e] * r[a];
+                    }
+                }
+                s_rr += r[0] * r[0] + r[1] * r[1];
+            }
+        } else if (m == STARCAL_CALIB_ACFCM) {
             st = acfcm_obs(c, p, 1u, &fcl, i, r, gyro ? js : NULL, gyro ? je : NULL);
         } else if (m == STARCAL_CALIB_LAB) {
             st = lab_obs(c, p, i, r, NULL);
@@ -1591,7 +1619,7 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         c->post[POST_SU] += r[0] * r[0] * sg * sg;
         c->post[POST_SV] += r[1] * r[1] * sg * sg;
         c->post[POST_N] += 1.0;
-        if (gyro) {
+        if (gyro && !fused) {
             for (uint32_t a = 0; a < n; ++a) {
                 const uint32_t sl = c->lm_to_slot[a];
                 for (int d = 0; d < 3; ++d) {
@@ -1602,6 +1630,39 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     }
     if (used > 0 || m == STARCAL_CALIB_IAICM) {
         c->post[POST_FRAMES] += 1.0;
+    }
+    const int fused_ok = (fused && used > 0 && fcl.gen == 1u && fcl.k == k && fcl.per_frame) ? 1 : 0;
+    if (fused_ok && gyro) {
+        // Σ_i jsᵀ je with js = [jp | jv B] and je = jv M (acfcm_obs):
+        // intrinsic column q: (S_pv M)[q], chain column b: (Bᵀ S_vv M)[b].
+        const chain_t *ch = &fcl.ch;
+        double t[3][3];
+        starcal_m3_mul(CM3(s_vv), CM3(ch->mm), t);
+        const uint32_t seg = fr->segment;
+        for (uint32_t a = 0; a < n; ++a) {
+            const uint32_t sl = c->lm_to_slot[a];
+            int col = -1;
+            if (sl >= STARCAL_CALIB_SLOT_ATT + 3u * seg && sl < STARCAL_CALIB_SLOT_ATT + 3u * seg + 3u) {
+                col = CH_ATT + (int)(sl - STARCAL_CALIB_SLOT_ATT - 3u * seg);
+            } else if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
+                col = CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
+            } else if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
+                col = CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
+            } else if (sl == STARCAL_CALIB_SLOT_TIME) {
+                col = CH_TIME;
+            }
+            for (int d = 0; d < 3; ++d) {
+                double v = 0.0;
+                for (int e = 0; e < 3; ++e) {
+                    if (sl < 7u) {
+                        v += s_pv[sl][e] * ch->mm[e][d];
+                    } else if (col >= 0) {
+                        v += ch->b[e][col] * t[e][d];
+                    }
+                }
+                bk[a][d] = v;
+            }
+        }
     }
     if (m != STARCAL_CALIB_LAB) {
         // Attitude refit with the new camera (BA: from its own attitude; ACFCM: from the
@@ -1634,7 +1695,39 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         }
         refit_out_t ro;
         memset(&ro, 0, sizeof ro);
-        refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+        if (fused_ok && used >= 2) {
+            // First Gauss–Newton step of the refit from the model's attitude C (q above):
+            // its Jacobian -∂r/∂s [s x] is jv and its residual r (σ_c-whitened, so in px
+            // H = σ² S_vv, g = σ² S_vr, SS = σ² S_rr), as in refit_frame.
+            const double sg2 = c->cfg.centroid_sigma_px * c->cfg.centroid_sigma_px;
+            double hh[9];
+            for (int a = 0; a < 3; ++a) {
+                for (int b = 0; b < 3; ++b) {
+                    hh[a * 3 + b] = s_vv[a][b];
+                }
+            }
+            double d[3] = {0.0, 0.0, 0.0};
+            const double mg[3] = {-s_vr[0], -s_vr[1], -s_vr[2]};
+            int ok = (starcal_mat_cholesky(3, hh) == STARCAL_OK) ? 1 : 0;
+            if (ok) {
+                starcal_mat_chol_solve(3, hh, mg, d);
+                ok = finite3(d);
+            }
+            if (ok && starcal_v3_norm(d) < REFIT_START_TOL_RAD) {
+                ro.ss = sg2 * fmax(s_rr + s_vr[0] * d[0] + s_vr[1] * d[1] + s_vr[2] * d[2], 0.0);
+                ro.n = used;
+            } else if (ok) {
+                double dq[4];
+                double qn[4];
+                starcal_q_exp(d, dq);
+                starcal_q_mul(dq, q, qn);
+                if (starcal_q_normalize(qn, q) == STARCAL_OK) {
+                    refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+                }
+            }
+        } else {
+            refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+        }
         c->post[POST_REFIT_SS] += ro.ss;
         c->post[POST_REFIT_N] += (double)ro.n;
         memset(&ro, 0, sizeof ro);
