@@ -6,7 +6,8 @@
 // bound sqrt(diag(F^-1)) of the model (F = JᵀJ/σ² at the estimate, priors included;
 // the plain model treats the gyro as exact) and efficiency = std / bound. Also the
 // per-frame-refit residual on noise-free positions (the paper's Fig. 5 quantity).
-//   usage: bench_calib_mc RUNS NOISE_PX [SEED0]
+// Also the gyro-noise-aware MAP mode (lib/acfn; its bound column is the plain model's).
+//   usage: bench_calib_mc RUNS NOISE_PX [SEED0 [NAME_FILTER]]
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -42,6 +43,7 @@ struct Method {
     starcal_calib_method_t method;
     starcal_calib_mounting_mode_t mode;
     bool prior;
+    bool gyro_map; // gyro-noise-aware MAP mode (lib/acfn): its bound column is the plain model's
     std::vector<std::array<double, 7>> est, sig, sig_plain, bound;
     std::vector<double> fig5;
     int failed = 0, not_accepted = 0;
@@ -112,11 +114,22 @@ int main(int argc, char **argv)
     const double bias_sig = 0.01 * SIM_DEG / 3600.0;
     const double prior_sig = 10.0 / 3600.0 * SIM_DEG;
     std::vector<Method> ms = {
-        {"IAICM", STARCAL_CALIB_IAICM, STARCAL_CALIB_MOUNT_FIXED, false, {}, {}, {}, {}, {}},
-        {"ACFCM mounting estimated", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_ESTIMATE, false, {}, {}, {}, {}, {}},
-        {"ACFCM mounting fixed at truth", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_FIXED, false, {}, {}, {}, {}, {}},
-        {"ACFCM mounting 10\" prior", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_PRIOR, true, {}, {}, {}, {}, {}},
-        {"bundle adjustment", STARCAL_CALIB_BA, STARCAL_CALIB_MOUNT_FIXED, false, {}, {}, {}, {}, {}}};
+        {"IAICM", STARCAL_CALIB_IAICM, STARCAL_CALIB_MOUNT_FIXED, false, false, {}, {}, {}, {}, {}},
+        {"ACFCM mounting estimated", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_ESTIMATE, false, false, {}, {}, {}, {}, {}},
+        {"ACFCM mounting fixed at truth", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_FIXED, false, false, {}, {}, {}, {}, {}},
+        {"ACFCM mounting 10\" prior", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_PRIOR, true, false, {}, {}, {}, {}, {}},
+        {"bundle adjustment", STARCAL_CALIB_BA, STARCAL_CALIB_MOUNT_FIXED, false, false, {}, {}, {}, {}, {}},
+        {"ACFCM gyro-noise-aware (MAP), mounting estimated", STARCAL_CALIB_ACFCM, STARCAL_CALIB_MOUNT_ESTIMATE, false, true, {}, {}, {}, {}, {}}};
+    // Optional 4th argument: run only the methods whose name contains it (e.g. "MAP").
+    if (argc > 4) {
+        std::vector<Method> keep;
+        for (const Method &m : ms) {
+            if (m.name.find(argv[4]) != std::string::npos) {
+                keep.push_back(m);
+            }
+        }
+        ms = keep;
+    }
     for (int run = 0; run < runs; ++run) {
         sim_paper_opts_t o;
         sim_paper_defaults(&o);
@@ -155,6 +168,7 @@ int main(int argc, char **argv)
             cfg.centroid_sigma_px = noise > 0 ? noise : 0.1;
             cfg.gyro_arw_rad_rts = arw;
             cfg.gyro_bias_sigma_rad_s = bias_sig;
+            cfg.gyro_map = m.gyro_map ? 1u : 0u;
             starcal_calib_data_t d;
             sim_data(&g_sim, &d);
             starcal_status_t st = starcal_calib_start(&g_cal, &cfg, &d);
