@@ -19,6 +19,12 @@
 #define TOL_FACT_REL 1e-12      // factored vs dense blocks: normal matrix and cost, relative
 #define TOL_FACT_SIGMA 1e-6     // factored vs dense blocks: solution, in its sigma (the last
                                 // step's rounding; measured 1e-11 sigma)
+#define TOL_COARSE_COST_REL 1e-9   // coarse stage vs none: cost (issue #8's same-minimum bar)
+#define TOL_COARSE_SIGMA 1e-4      // and solution, in its sigma (both stop within 1e-5 sigma)
+#define TOL_COARSE_ROBUST_SIGMA 0.05 // robust: pass 1's scale is measured at the coarse
+                                   // solution instead of pass 0's (measured 3e-3 sigma on
+                                   // the 30k calibration benchmark)
+#define TOL_REUSE_SIGMA 1e-4       // gradient-only trials vs full sweeps: solution in sigma
 #define N_GROUPS 6
 #define N_PER_GROUP 20
 #define N_OBS (N_GROUPS * N_PER_GROUP)
@@ -513,6 +519,135 @@ static void test_factored_bad_block(void **state)
     SC_ASSERT_NEAR(blk.j[0][3], 0.0, 1e-15);
 }
 
+// Pass 0 on the first 5 blocks of each group (a quarter), then the full-data passes.
+static starcal_lm_range_t g_runs[N_GROUPS];
+
+static void coarse_runs_quarter(void)
+{
+    for (uint32_t g = 0; g < N_GROUPS; ++g) {
+        g_runs[g].first = g * N_PER_GROUP;
+        g_runs[g].count = N_PER_GROUP / 4u;
+    }
+}
+
+static void expect_same_minimum(const starcal_lm_result_t *ra, const starcal_lm_result_t *rb,
+                                double tol_sigma)
+{
+    SC_ASSERT_NEAR(rb->final_cost, ra->final_cost, TOL_COARSE_COST_REL * ra->final_cost);
+    assert_int_equal(rb->rows_used, ra->rows_used);
+    assert_int_equal(rb->blocks_rejected, ra->blocks_rejected);
+    for (uint32_t i = 0; i < ra->n_params; ++i) {
+        SC_ASSERT_NEAR(rb->x[i], ra->x[i], tol_sigma * sqrt(ra->cov[i][i]));
+    }
+}
+
+// A coarse stage ends at the full-data minimum: plain least squares equals the solve
+// without it; with the robust passes the same blocks are rejected and the answer agrees
+// within a small fraction of sigma.
+static void test_coarse_same_minimum(void **state)
+{
+    (void)state;
+    coarse_runs_quarter();
+    for (int robust = 0; robust < 2; ++robust) {
+        make_data(&g_fit, 0.01, 6u, robust ? 5 : 0);
+        g_fit.joint = 1;
+        starcal_lm_problem_t p;
+        setup_problem(&p, 1);
+        starcal_lm_options_t o = plain_options();
+        if (robust) {
+            starcal_lm_options_default(&o);
+        }
+        assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+        assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+        assert_int_equal(starcal_lm_init(&g_lm2, &o, &p), STARCAL_OK);
+        assert_int_equal(starcal_lm_set_coarse(&g_lm2, g_runs, N_GROUPS), STARCAL_OK);
+        assert_int_equal(starcal_lm_solve(&g_lm2, eval_fit, &g_fit), STARCAL_OK);
+        const starcal_lm_result_t *ra = starcal_lm_result(&g_lm);
+        const starcal_lm_result_t *rb = starcal_lm_result(&g_lm2);
+        assert_non_null(ra);
+        assert_non_null(rb);
+        assert_int_equal(ra->coarse_iterations, 0u);
+        assert_true(rb->coarse_iterations > 0u);
+        assert_true(rb->iterations > rb->coarse_iterations); // the full-data pass iterated
+        assert_int_equal(rb->rows_used, (uint32_t)N_OBS - rb->blocks_rejected);
+        expect_same_minimum(ra, rb, robust ? TOL_COARSE_ROBUST_SIGMA : TOL_COARSE_SIGMA);
+        if (robust) {
+            assert_int_equal(rb->blocks_rejected, 5u);
+        }
+    }
+}
+
+// Gradient-only trials (reuse_h, the default) reach the minimum of full sweeps.
+static void test_reuse_h_same_minimum(void **state)
+{
+    (void)state;
+    make_data(&g_fit, 0.01, 7u, 4);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    starcal_lm_options_t o;
+    starcal_lm_options_default(&o);
+    o.reuse_h = 0;
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    o.reuse_h = 1;
+    assert_int_equal(starcal_lm_init(&g_lm2, &o, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_solve(&g_lm2, eval_fit, &g_fit), STARCAL_OK);
+    const starcal_lm_result_t *ra = starcal_lm_result(&g_lm);
+    const starcal_lm_result_t *rb = starcal_lm_result(&g_lm2);
+    assert_non_null(ra);
+    assert_non_null(rb);
+    assert_int_equal(rb->blocks_rejected, 4u);
+    expect_same_minimum(ra, rb, TOL_REUSE_SIGMA);
+    // The covariance comes from H at the solution in both (a renewing sweep after the
+    // gradient-only steps): equal to the solution's rounding and distance.
+    for (uint32_t i = 0; i < ra->n_params; ++i) {
+        SC_ASSERT_NEAR(rb->cov[i][i], ra->cov[i][i], TOL_REUSE_SIGMA * ra->cov[i][i]);
+    }
+}
+
+static void test_set_coarse_bad_input(void **state)
+{
+    (void)state;
+    coarse_runs_quarter();
+    make_data(&g_fit, 0.01, 6u, 0);
+    g_fit.joint = 1;
+    starcal_lm_problem_t p;
+    setup_problem(&p, 1);
+    static starcal_lm_t fresh; // zeroed: never initialised
+    assert_int_equal(starcal_lm_set_coarse(NULL, g_runs, 1u), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_lm_set_coarse(&fresh, g_runs, 1u), STARCAL_ERR_NOT_INIT);
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, NULL, 1u), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, g_runs, N_OBS + 1u), STARCAL_ERR_RANGE);
+    static starcal_lm_range_t bad[2];
+    bad[0].first = 10u;
+    bad[0].count = 5u;
+    bad[1].first = 12u; // overlaps the first run
+    bad[1].count = 2u;
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, bad, 2u), STARCAL_ERR_RANGE);
+    bad[1].first = 5u; // before it
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, bad, 2u), STARCAL_ERR_RANGE);
+    bad[1].first = 20u;
+    bad[1].count = 0u; // empty
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, bad, 2u), STARCAL_ERR_RANGE);
+    bad[1].count = N_OBS; // past the last block
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, bad, 2u), STARCAL_ERR_RANGE);
+    // Rejected calls left no coarse stage: the solve equals a plain one.
+    assert_int_equal(starcal_lm_solve(&g_lm, eval_fit, &g_fit), STARCAL_OK);
+    assert_int_equal(starcal_lm_result(&g_lm)->coarse_iterations, 0u);
+    assert_int_equal(starcal_lm_init(&g_lm, NULL, &p), STARCAL_OK);
+    assert_int_equal(starcal_lm_step(&g_lm, eval_fit, &g_fit, 1u), STARCAL_IN_PROGRESS);
+    assert_int_equal(starcal_lm_set_coarse(&g_lm, g_runs, N_GROUPS), STARCAL_ERR_STATE);
+    starcal_lm_options_t o;
+    starcal_lm_options_default(&o);
+    o.step_sigma_tol = -1.0;
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_ERR_CONFIG);
+    starcal_lm_options_default(&o);
+    o.reuse_h = 2u;
+    assert_int_equal(starcal_lm_init(&g_lm, &o, &p), STARCAL_ERR_CONFIG);
+}
+
 static void test_bad_input(void **state)
 {
     (void)state;
@@ -554,6 +689,9 @@ int main(void)
         cmocka_unit_test(test_factored_equals_dense),
         cmocka_unit_test(test_factored_bad_block),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_coarse_same_minimum),
+        cmocka_unit_test(test_reuse_h_same_minimum),
+        cmocka_unit_test(test_set_coarse_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
