@@ -272,6 +272,8 @@ typedef struct starcal_lm {
     uint32_t gonly;             /* 1: the current EVAL sweep accumulates F and g only */
     uint32_t h_stale;           /* 1: hmat is from an earlier x than x */
     double last_hn;             /* scaled length of the previous trial step */
+    uint32_t sweep_newton;      /* 1: this sweep builds H with Huber's Newton curvature */
+    uint32_t h_newton;          /* 1: hmat was built so (a renewing sweep before a stop) */
     uint32_t confirm;           /* 1: the current EVAL sweep renews H at x before a stop */
     starcal_lm_stop_t confirm_why; /* the stop it is for */
     double scale;

@@ -239,6 +239,10 @@ static void acc_reset(starcal_lm_t *lm)
     lm->thist_count = 0;
     lm->thist_t2r_max = 0.0;
     lm->thist_full = lm->coarse_on ? 0u : 1u;
+    // Huber's Newton curvature in the H that drives a re-solve's steps (see fold_block).
+    lm->sweep_newton = (lm->opt.reuse_h && lm->prob.n_local == 0 &&
+                        lm->opt.loss == STARCAL_LM_LOSS_HUBER && !lm->confirm && !lm->gonly &&
+                        (lm->pass > 0 || lm->after_coarse)) ? 1u : 0u;
     const uint32_t n = lm->prob.n_params;
     memset(lm->acc_h, 0, sizeof(double) * n * n);
     memset(lm->acc_g, 0, sizeof(double) * n);
@@ -531,6 +535,31 @@ static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
     }
 }
 
+// Remove the block's curvature along its residual from the open run (see fold_block):
+// U -= w zr zrᵀ, zr = (r_0 z_0 + r_1 z_1) / |r| over the packed triangle.
+static void newton_downdate_factored(starcal_lm_t *lm, const starcal_lm_block_t *b, double w,
+                                     double t2)
+{
+    const uint32_t nd = b->nd;
+    const uint32_t nv = b->nv;
+    double zr[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];
+    const double it = 1.0 / sqrt(t2);
+    for (uint32_t i = 0; i < nd + nv; ++i) {
+        double v = 0.0;
+        for (uint32_t r = 0; r < b->rows; ++r) {
+            v += b->r[r] * ((i < nd) ? b->jd[r][i] : b->jv[r][i - nd]);
+        }
+        zr[i] = v * it;
+    }
+    double *u = lm->ch_u;
+    for (uint32_t i = 0; i < nd + nv; ++i) {
+        const double a = w * zr[i];
+        for (uint32_t k = i; k < nd + nv; ++k) {
+            *u++ -= a * zr[k];
+        }
+    }
+}
+
 // Shape checks of a factored block against the problem.
 static int fact_ok(const starcal_lm_t *lm, const starcal_lm_block_t *b)
 {
@@ -597,9 +626,37 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     }
     double *h = (nl > 0) ? lm->grp_h : lm->acc_h;
     double *g = (nl > 0) ? lm->grp_g : lm->acc_g;
+    // Huber beyond c: the Hessian of rho/2 is w (JᵀJ - (Jᵀr̂)(Jᵀr̂)ᵀ) (rho'' = -c/(2 t³),
+    // Triggs et al. 2000 §4.3): no curvature along the block's own residual. Used for the
+    // steps of a re-solve (faster than the IRLS matrix w JᵀJ, whose extra curvature slows
+    // convergence to a linear rate ~ the share of down-weighted blocks); the covariance
+    // and the final test use a renewing sweep with w JᵀJ (finish_pass).
+    // Only for blocks of two or more rows: a one-row block would lose all its curvature
+    // (measured: a robust re-solve of one-row blocks then stalls at the iteration bound).
+    const int newton =
+        (lm->sweep_newton && want_j && w < 1.0 && t2 > 0.0 && nl == 0 && b->rows >= 2u) ? 1 : 0;
     if (want_j && b->factored) {
         chain_fold(lm, b, w);
+        if (newton && !lm->gonly) {
+            newton_downdate_factored(lm, b, w, t2);
+        }
     } else if (want_j) {
+        if (newton && !lm->gonly) {
+            double jr[STARCAL_LM_NMAX];
+            const double it = 1.0 / sqrt(t2);
+            for (uint32_t i = 0; i < n; ++i) {
+                double v = 0.0;
+                for (uint32_t r = 0; r < b->rows; ++r) {
+                    v += b->r[r] * b->j[r][i];
+                }
+                jr[i] = v * it;
+            }
+            for (uint32_t i = 0; i < n; ++i) {
+                for (uint32_t k = i; k < n; ++k) {
+                    h[(size_t)i * n + k] -= w * jr[i] * jr[k];
+                }
+            }
+        }
         for (uint32_t r = 0; lm->gonly && r < b->rows; ++r) {
             for (uint32_t i = 0; i < n; ++i) {
                 g[i] += b->j[r][i] * (w * b->r[r]);
@@ -875,6 +932,9 @@ static void take_acc(starcal_lm_t *lm)
         memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
     }
     lm->h_stale = lm->gonly;
+    if (!lm->gonly) {
+        lm->h_newton = lm->sweep_newton;
+    }
     // The sweep's residual histogram is the one a scale sweep at the new x would build
     // (same blocks, same residuals; its range from the previous x, which after convergence
     // differs from x's by round-off): keep it for the next pass's scale.
@@ -1036,7 +1096,8 @@ static void start_scale(starcal_lm_t *lm)
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
     lm->gonly = 0;
-    if (lm->h_stale && why != STARCAL_LM_STOP_FAILED) {
+    lm->sweep_newton = 0;
+    if ((lm->h_stale || lm->h_newton) && why != STARCAL_LM_STOP_FAILED) {
         // H is from an earlier point: one full sweep at x first (see eval_done).
         lm->confirm = 1;
         lm->confirm_why = why;

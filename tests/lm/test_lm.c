@@ -411,6 +411,8 @@ static starcal_status_t eval_pairs(void *user, uint32_t b, const double *x, int 
     return STARCAL_OK;
 }
 
+static uint32_t g_reuse = 1u; // reuse_h of solve_pairs' robust solves (the default)
+
 // max_iter 0: default robust options; otherwise plain least squares stopped after
 // max_iter iterations (one step from x0 tests the normal equations at x0).
 static void solve_pairs(starcal_lm_t *lm, int factored, int joint, int fix_b, uint32_t max_iter)
@@ -424,6 +426,7 @@ static void solve_pairs(starcal_lm_t *lm, int factored, int joint, int fix_b, ui
     p.param[1].x0 = fix_b ? k_b : -0.2;
     starcal_lm_options_t o;
     starcal_lm_options_default(&o); // Huber + rejection: weights below 1 on the outliers
+    o.reuse_h = g_reuse;
     if (max_iter > 0u) {
         o = plain_options();
         o.max_iterations = max_iter;
@@ -601,6 +604,22 @@ static void test_reuse_h_same_minimum(void **state)
     expect_same_minimum(ra, rb, TOL_REUSE_SIGMA);
     // The covariance comes from H at the solution in both (a renewing sweep after the
     // gradient-only steps): equal to the solution's rounding and distance.
+    for (uint32_t i = 0; i < ra->n_params; ++i) {
+        SC_ASSERT_NEAR(rb->cov[i][i], ra->cov[i][i], TOL_REUSE_SIGMA * ra->cov[i][i]);
+    }
+    // Two-row blocks, factored: the re-solve's steps also use Huber's Newton curvature
+    // for the down-weighted blocks; same minimum and the same covariance.
+    make_data(&g_fit, 0.01, 5u, 3);
+    g_reuse = 0u;
+    solve_pairs(&g_lm, 1, 1, 0, 0u);
+    g_reuse = 1u;
+    solve_pairs(&g_lm2, 1, 1, 0, 0u);
+    ra = starcal_lm_result(&g_lm);
+    rb = starcal_lm_result(&g_lm2);
+    assert_non_null(ra);
+    assert_non_null(rb);
+    assert_true(ra->blocks_rejected > 0u);
+    expect_same_minimum(ra, rb, TOL_REUSE_SIGMA);
     for (uint32_t i = 0; i < ra->n_params; ++i) {
         SC_ASSERT_NEAR(rb->cov[i][i], ra->cov[i][i], TOL_REUSE_SIGMA * ra->cov[i][i]);
     }
