@@ -26,7 +26,9 @@ enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3, PH_MAP = 4 };
 #define DEG (K_PI / 180.0)
 #define REFIT_ITERS 8
 #define REFIT_TOL_RAD 1e-13       /* BA's per-frame attitudes (variable projection) */
-#define REFIT_START_TOL_RAD 1e-9  /* init and statistics refits (4e-6 px at f/pitch 4000 px) */
+#define REFIT_START_TOL_RAD 1e-7  /* init and statistics refits: 4e-4 px at f/pitch 4000 px; the
+                                     reported SS is the Gauss-Newton prediction at the
+                                     step, whose error is third order (< 1e-12 px² a star) */
 #define IAICM_MAX_STARS STARCAL_CALIB_IAICM_MAX_STARS
 #define HANDEYE_MIN_ANGLE_RAD (2.0 * DEG)
 
