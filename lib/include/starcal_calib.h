@@ -59,7 +59,8 @@
  * the largest share of the weakest eigenvector); insufficient_rotation and, when the
  * mounting is estimated, mounting_unobservable (the second principal extent of the
  * gyro-measured rotation vectors below min_rotation_rad); no_improvement (per-frame
- * refit RMS of the new camera not below the installed camera's on the same data).
+ * refit RMS of the new camera not below the installed camera's on the same data by more
+ * than the relative STARCAL_CALIB_IMPROVEMENT_MIN_REL).
  * Non-gating: outliers_rejected:<n>. Correlations are reported and never gate.
  */
 #ifndef STARCAL_CALIB_H
@@ -278,6 +279,11 @@ typedef struct starcal_calib_result_s {
     double residual_chi2_dof;           /**< gyro_map: Σ|r|²/(rows − free parameters) */
     double increment_chi2_dof;          /**< gyro_map: Σ|δ_k − δ_{k−1}|²/q_k / (3 links) */
 } starcal_calib_result_t;
+
+/** Smallest relative decrease of the refit RMS that counts as an improvement (the
+ * no_improvement gate): far above the numerical spread of two refits of one camera
+ * (~1e-8), far below any calibration change that matters. */
+#define STARCAL_CALIB_IMPROVEMENT_MIN_REL 1e-6
 
 /** Star images per coarse-stage subset (see starcal_calib_config_t.no_coarse). */
 #define STARCAL_CALIB_COARSE_MIN_OBS 1500u

@@ -2215,7 +2215,11 @@ static void build_result(starcal_calib_t *c)
             }
         }
     }
-    if (g->method != STARCAL_CALIB_LAB && !(r->refit_rms_px < r->refit_rms_installed_px)) {
+    // An improvement must exceed the numerical spread of two refits of one camera (the
+    // refit RMS of a re-calibration on the same data differs from the installed camera's
+    // by ~1e-8 relative, either way): STARCAL_CALIB_IMPROVEMENT_MIN_REL.
+    if (g->method != STARCAL_CALIB_LAB &&
+        !(r->refit_rms_px < r->refit_rms_installed_px * (1.0 - STARCAL_CALIB_IMPROVEMENT_MIN_REL))) {
         f |= STARCAL_CALIB_F_NO_IMPROVEMENT;
     }
     if (r->outliers_rejected > 0) {
