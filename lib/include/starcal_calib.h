@@ -328,9 +328,6 @@ typedef struct starcal_calib {
     double x_cur[STARCAL_MAX_LM_PARAMS];
     double q_si[STARCAL_MAX_CALIB_FRAMES][4];   /* per-frame attitude (BA / refit) */
     double q_si_inst[STARCAL_MAX_CALIB_FRAMES][4];
-    double inst_ss[STARCAL_MAX_CALIB_FRAMES];   /* INIT refit: squared residuals [px²] */
-    uint32_t inst_n[STARCAL_MAX_CALIB_FRAMES];  /* and star images (0: no refit) */
-    uint8_t init_is_installed;                  /* INIT camera == installed camera */
     double a_k[STARCAL_MAX_CALIB_FRAMES][3][3]; /* bias integral A_k per frame */
     double w_k[STARCAL_MAX_CALIB_FRAMES][3];    /* frame rate in G_k [rad/s] */
     double post[64];
@@ -340,7 +337,12 @@ typedef struct starcal_calib {
     double gyro_r[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /* sum P P^T dt */
     double gyro_d[STARCAL_MAX_LM_PARAMS][3];    /* sum B_k A_k */
     double gyro_sdt;
-    double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
+    union {
+        /* post sweep: the gyro term M; IAICM's LM: the angle covariance */
+        double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
+        /* ACFCM's LM (until the post sweep): the coarse-stage frames' star images */
+        starcal_lm_range_t coarse[STARCAL_CALIB_COARSE_MAX_RUNS];
+    };
     double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
     uint8_t prescreen_bad[(STARCAL_MAX_LM_BLOCKS + 7) / 8]; /* gross outliers at init */
     uint32_t n_prescreen_bad;
@@ -354,7 +356,6 @@ typedef struct starcal_calib {
     double prep_store[192];       /* model terms at prep_x (private layout) */
     double fcache_store[96];      /* frame-level model terms (private layout) */
     double chain_m[STARCAL_LM_FACT_CHAIN * STARCAL_MAX_LM_PARAMS]; /* frame chain in LM columns */
-    starcal_lm_range_t coarse[STARCAL_CALIB_COARSE_MAX_RUNS]; /* coarse-stage frames' star images */
     uint32_t chain_stamp;         /* frame-cache stamp chain_m was built for */
     uint8_t iaicm_freeze;         /* debug: IAICM whitening at iaicm_wcam */
     starcal_camera_t iaicm_wcam;
