@@ -38,6 +38,16 @@
  * "Convex optimization" 2004, §9.5.1: the Newton decrement gᵀH⁻¹g = hᵀHh as a stopping
  * rule, measured here in the metric of the covariance the solver reports).
  *
+ * Re-solves on all blocks (robust passes >= 1, the pass after a coarse stage; no local
+ * parameters) build H at their first point only: with Huber's Newton curvature for
+ * down-weighted blocks of two or more rows, w (JᵀJ - (Jᵀr̂)(Jᵀr̂)ᵀ) (Triggs et al. 2000
+ * §4.3), and their trials accumulate F and g only (options.reuse_h) while each step is at
+ * least 10x shorter than the one before. Before such a pass ends, one full sweep at x
+ * builds H = w JᵀJ there again, which the final step test, the next pass and the
+ * covariance use. The residual histogram of a sweep that builds H gives the next pass's
+ * scale without a separate sweep; a rejection sweep that the scale sweep shows would
+ * reject nothing is skipped.
+ *
  * Star images that share a rotation chain can be given in factored form
  * (starcal_lm_block_t): their normal-equation terms are accumulated in a small packed
  * matrix per run and expanded once per run.
