@@ -327,7 +327,9 @@ typedef struct starcal_calib {
     uint32_t last_block;
     double x_cur[STARCAL_MAX_LM_PARAMS];
     double q_si[STARCAL_MAX_CALIB_FRAMES][4];   /* per-frame attitude (BA / refit) */
-    double q_si_inst[STARCAL_MAX_CALIB_FRAMES][4];
+    double inst_ss[STARCAL_MAX_CALIB_FRAMES];   /* INIT refit: squared residuals [px²] */
+    uint32_t inst_n[STARCAL_MAX_CALIB_FRAMES];  /* and star images (0: no refit) */
+    uint8_t init_is_installed;                  /* INIT camera == installed camera */
     double a_k[STARCAL_MAX_CALIB_FRAMES][3][3]; /* bias integral A_k per frame */
     double w_k[STARCAL_MAX_CALIB_FRAMES][3];    /* frame rate in G_k [rad/s] */
     double post[64];

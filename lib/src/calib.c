@@ -1383,6 +1383,13 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
     c->init_model.camera.pu_mm = c->installed.camera.pu_mm;
     c->init_model.camera.pv_mm = c->installed.camera.pv_mm;
     memcpy(c->q_sg0, c->init_model.q_sg, sizeof c->q_sg0);
+    {
+        double pa[7];
+        double pb[7];
+        starcal_camera_params_to_array(&c->init_model.camera.p, pa);
+        starcal_camera_params_to_array(&c->installed.camera.p, pb);
+        c->init_is_installed = same_values(pa, pb, 7u) ? 1u : 0u;
+    }
     memset(&c->res, 0, sizeof c->res);
     for (uint32_t s = 0; s < STARCAL_CALIB_NSLOTS; ++s) {
         c->slot_to_lm[s] = -1;
@@ -1486,6 +1493,8 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
         ++used;
     }
     double q[4] = {1.0, 0.0, 0.0, 0.0};
+    c->inst_ss[k] = 0.0;
+    c->inst_n[k] = 0;
     if (used >= 2 && horn_quat(CM3(s3), q) == STARCAL_OK) {
         refit_out_t ro;
         memset(&ro, 0, sizeof ro);
@@ -1501,11 +1510,16 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
             const uint32_t wi = ro.worst;
             c->prescreen_bad[wi >> 3] = (uint8_t)(c->prescreen_bad[wi >> 3] | (1u << (wi & 7u)));
             ++c->n_prescreen_bad;
+            ro.ss = 0.0;
+            ro.n = 0;
             refit_frame(c, &c->init_model.camera, k, q, REFIT_START_TOL_RAD, &ro);
         }
+        // With the installed camera this is the post sweep's installed-camera refit of the
+        // frame as long as the LM rejects none of its star images (post_frame).
+        c->inst_ss[k] = ro.ss;
+        c->inst_n[k] = ro.n;
     }
     memcpy(c->q_si[k], q, sizeof q);
-    memcpy(c->q_si_inst[k], q, sizeof q);
 }
 
 // Hand-eye: log(C_{S_k S_r}) = C_SG log(C_{G_k G_r}); Horn on the axis pairs weighted
@@ -1733,7 +1747,22 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         c->post[POST_REFIT_SS] += ro.ss;
         c->post[POST_REFIT_N] += (double)ro.n;
         memset(&ro, 0, sizeof ro);
-        refit_frame(c, &c->installed.camera, k, c->q_si_inst[k], REFIT_START_TOL_RAD, &ro);
+        int reuse = (c->init_is_installed && c->inst_n[k] > 0u) ? 1 : 0;
+        for (uint32_t i = fr->first_obs; reuse && i < fr->first_obs + fr->n_obs; ++i) {
+            reuse = (m == STARCAL_CALIB_IAICM) ? !starcal_lm_block_rejected(&c->lm, k)
+                                                : !starcal_lm_block_rejected(&c->lm, i);
+        }
+        if (reuse) {
+            // Same camera, start and star images as the INIT sweep's refit: its result.
+            ro.ss = c->inst_ss[k];
+            ro.n = c->inst_n[k];
+        } else {
+            // From the frame's INIT attitude (BA: its final one; the refit's minimum does
+            // not depend on the start).
+            double qi[4];
+            memcpy(qi, c->q_si[k], sizeof qi);
+            refit_frame(c, &c->installed.camera, k, qi, REFIT_START_TOL_RAD, &ro);
+        }
         c->post[POST_INST_SS] += ro.ss;
         c->post[POST_INST_N] += (double)ro.n;
     }
