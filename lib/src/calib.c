@@ -1579,6 +1579,8 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     fcache_t fcl;
     fcl.gen = 0;
     fcl.stamp = 0;
+    fcl.k = 0;
+    fcl.per_frame = 0;
     uint32_t used = 0;
     // ACFCM with one chain per frame (no row time): the star images are evaluated in the
     // factored form; the gyro term and the refit's first Gauss–Newton step come from

@@ -835,8 +835,6 @@ static double step_sigma2(const starcal_lm_t *lm, const double *h)
 // σ̂² = sum w r² / (rows - n_free) as in finalize (Newton decrement, Boyd & Vandenberghe
 // 2004 §9.5.1, in the covariance's metric). 0 when the test is off, σ̂² is not positive or
 // H is not positive definite (the other tests then decide).
-static double step_sigma2(const starcal_lm_t *lm, const double *h);
-
 static int gn_step_negligible(starcal_lm_t *lm)
 {
     const double tol = lm->opt.step_sigma_tol;
@@ -1318,9 +1316,9 @@ starcal_status_t starcal_lm_set_coarse(starcal_lm_t *lm, const starcal_lm_range_
     }
     // The coarse stage ends in a full-data re-solve: with a robust loss that is pass 1,
     // so it needs max_passes >= 1.
-    const int robust =
+    const int robust_on =
         (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
-    if (robust && lm->opt.max_passes == 0) {
+    if (robust_on && lm->opt.max_passes == 0) {
         n = 0;
     }
     lm->coarse = runs;
