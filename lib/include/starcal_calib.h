@@ -319,6 +319,9 @@ typedef struct starcal_calib {
     int32_t slot_to_lm[STARCAL_CALIB_NSLOTS];
     uint8_t lm_to_slot[STARCAL_MAX_LM_PARAMS];
     uint32_t n_lm;
+    uint32_t n_jd;                 /* free intrinsics: their slots and LM columns */
+    uint8_t jd_slot[7];
+    uint32_t jd_lm[7];
     double q_si_ref0[STARCAL_MAX_CALIB_SEGMENTS][4];
     double q_sg0[4];
     uint32_t seg_ref[STARCAL_MAX_CALIB_SEGMENTS];

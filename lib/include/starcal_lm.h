@@ -299,6 +299,7 @@ typedef struct starcal_lm {
     uint32_t thist_full;        /* 1: over all blocks (not the coarse stage) */
     uint32_t xhist_valid;       /* 1: hist holds the histogram at x (from the sweep of x) */
     uint32_t sweep_id;          /* counts the sweeps (starcal_lm_block_t.sweep) */
+    int blk_cont;               /* 1: the evaluated block continues the open factored run */
     uint32_t new_rejects;
     uint32_t n_rejected;
     uint8_t rejected[(STARCAL_MAX_LM_BLOCKS + 7) / 8];

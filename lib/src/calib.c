@@ -945,14 +945,13 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
     out->nv = 3;
     out->chain = fc->k;
     out->chain_m = c->chain_m;
-    uint32_t nd = 0;
-    for (uint32_t q = 0; q < 7; ++q) {
-        if (c->slot_to_lm[q] >= 0) {
-            out->jd_col[nd] = (uint32_t)c->slot_to_lm[q];
-            out->jd[0][nd] = jp[0][q];
-            out->jd[1][nd] = jp[1][q];
-            ++nd;
-        }
+    // The free intrinsics (slot and LM column of each, listed by build_problem).
+    const uint32_t nd = c->n_jd;
+    for (uint32_t a = 0; a < nd; ++a) {
+        const uint32_t q = c->jd_slot[a];
+        out->jd_col[a] = c->jd_lm[a];
+        out->jd[0][a] = jp[0][q];
+        out->jd[1][a] = jp[1][q];
     }
     out->nd = nd;
     for (int a = 0; a < 2; ++a) {
@@ -1268,6 +1267,14 @@ static starcal_status_t build_problem(starcal_calib_t *c)
     }
     if (c->n_lm == 0) {
         return STARCAL_ERR_LM_NO_PARAMS;
+    }
+    c->n_jd = 0;
+    for (uint32_t q = 0; q < 7; ++q) {
+        if (c->slot_to_lm[q] >= 0) {
+            c->jd_slot[c->n_jd] = (uint8_t)q;
+            c->jd_lm[c->n_jd] = (uint32_t)c->slot_to_lm[q];
+            ++c->n_jd;
+        }
     }
     p.n_params = c->n_lm;
     p.n_local = (m == STARCAL_CALIB_BA) ? 3u : 0u;

@@ -479,18 +479,25 @@ static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
     }
 }
 
-// Fold a factored block with weight w into the open run (a new run when its chain id or
-// direct columns differ from the open one's): U += w z zᵀ, gz += w z r over its rows
-// (z = [jd, jv]), both rows in one sweep of the packed triangle.
-static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
+// 1 when factored block b continues the open run (same chain id, nd, nv and direct
+// columns): its columns were checked when the run opened and M was read then.
+static int chain_continues(const starcal_lm_t *lm, const starcal_lm_block_t *b)
 {
-    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
     int same = (lm->ch_open && lm->ch_id == b->chain && lm->ch_nd == b->nd &&
                 lm->ch_nv == b->nv) ? 1 : 0;
     for (uint32_t a = 0; same && a < b->nd; ++a) {
         same = (lm->ch_col[a] == b->jd_col[a]) ? 1 : 0;
     }
-    if (!same) {
+    return same;
+}
+
+// Fold a factored block with weight w into the open run (a new run unless `cont`, i.e.
+// chain_continues() for it): U += w z zᵀ, gz += w z r over its rows (z = [jd, jv]), both
+// rows in one sweep of the packed triangle.
+static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w, int cont)
+{
+    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
+    if (!cont) {
         chain_flush(lm);
         chain_open(lm, b);
     }
@@ -636,7 +643,7 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     const int newton =
         (lm->sweep_newton && want_j && w < 1.0 && t2 > 0.0 && nl == 0 && b->rows >= 2u) ? 1 : 0;
     if (want_j && b->factored) {
-        chain_fold(lm, b, w);
+        chain_fold(lm, b, w, lm->blk_cont);
         if (newton && !lm->gonly) {
             newton_downdate_factored(lm, b, w, t2);
         }
@@ -1379,8 +1386,12 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
         lm->blk.sweep = lm->sweep_id;
         starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
         starcal_lm_block_t *blk = &lm->blk;
+        lm->blk_cont = 0;
         if (st >= 0 && want_j && blk->factored && blk->rows > 0) {
-            if (!fact_ok(lm, blk)) {
+            // A block that continues the open run needs only the row check (its columns
+            // and nd, nv equal the run's, checked when it opened).
+            lm->blk_cont = (lm->prob.n_local == 0 && chain_continues(lm, blk)) ? 1 : 0;
+            if (lm->blk_cont ? (blk->rows > STARCAL_LM_FACT_ROWS) : !fact_ok(lm, blk)) {
                 st = STARCAL_ERR_RANGE;
             } else if (lm->prob.n_local > 0) {
                 st = starcal_lm_block_densify(blk, lm->prob.n_params);
