@@ -64,6 +64,25 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
 
 /* ---- small helpers ------------------------------------------------------------------ */
 
+// Per-star-image kernels of the hot paths, the same expressions as starcal_m3_mulv and
+// starcal_v3_cross (math.c; bit-identical) without the cross-unit call.
+static inline void mulv3(const double m[3][3], const double v[3], double out[3])
+{
+    for (int i = 0; i < 3; ++i) {
+        out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+    }
+}
+
+static inline void cross3(const double a[3], const double b[3], double out[3])
+{
+    const double x = a[1] * b[2] - a[2] * b[1];
+    const double y = a[2] * b[0] - a[0] * b[2];
+    const double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
 static int finite3(const double v[3])
 {
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
@@ -229,7 +248,7 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             double js[2][3];
             int ok = (star_dir(c, o, u) == STARCAL_OK) ? 1 : 0;
             if (ok) {
-                starcal_m3_mulv(CM3(r3), u, s);
+                mulv3(CM3(r3), u, s);
                 ok = (starcal_camera_project(cam, s, uv, NULL, js) == STARCAL_OK) ? 1 : 0;
             }
             if (!ok) {
@@ -529,7 +548,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     }
     *ch = cp;
     double s[3];
-    starcal_m3_mulv(CM3(cp->ck), u, s);
+    mulv3(CM3(cp->ck), u, s);
     double jsw[2][3] = {{0.0}}; // written by obs_residual when jv is wanted
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
@@ -537,7 +556,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     if (jv != NULL) {
         // jv = jsw (-[s x]): row a is s x jsw_a.
         for (int a = 0; a < 2; ++a) {
-            starcal_v3_cross(s, jsw[a], jv[a]);
+            cross3(s, jsw[a], jv[a]);
         }
     }
     return STARCAL_OK;
