@@ -917,9 +917,13 @@ static void next_trial(starcal_lm_t *lm)
         // ends (finish_pass), so the covariance and the last step test use H at x.
         // A step that is not at least LM_REUSE_CONTRACTION times shorter than the previous
         // one while H is stale shows H changing faster than that: build it again.
-        const int contracting = (!lm->h_stale || hn <= LM_REUSE_CONTRACTION * lm->last_hn) ? 1 : 0;
-        lm->gonly = (lm->opt.reuse_h && lm->prob.n_local == 0 && contracting &&
-                     (lm->pass > 0 || lm->after_coarse)) ? 1u : 0u;
+        const int shrinking = (hn <= LM_REUSE_CONTRACTION * lm->last_hn) ? 1 : 0;
+        const int contracting = (!lm->h_stale || shrinking) ? 1 : 0;
+        // The coarse stage (from x0) also, once its steps shrink that fast: its last H is
+        // not used after it (the full-data pass builds its own), so no renewing sweep.
+        lm->gonly = (lm->opt.reuse_h && lm->prob.n_local == 0 &&
+                     (((lm->pass > 0 || lm->after_coarse) && contracting) ||
+                      (lm->coarse_on && shrinking))) ? 1u : 0u;
         lm->last_hn = hn;
         lm->phase = PH_EVAL;
         sweep_reset(lm);
@@ -1102,7 +1106,7 @@ static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
     lm->gonly = 0;
     lm->sweep_newton = 0;
-    if ((lm->h_stale || lm->h_newton) && why != STARCAL_LM_STOP_FAILED) {
+    if ((lm->h_stale || lm->h_newton) && why != STARCAL_LM_STOP_FAILED && !lm->coarse_on) {
         // H is from an earlier point: one full sweep at x first (see eval_done).
         lm->confirm = 1;
         lm->confirm_why = why;
