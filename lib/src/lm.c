@@ -23,6 +23,7 @@ enum {
 #define LM_MU_MAX 1e32
 #define LM_SINGULAR_COND 1e300
 #define LM_REUSE_CONTRACTION 0.1 /* gradient-only trials while the steps shrink this fast */
+#define LM_COARSE_TOL_FACTOR 100.0 /* step_sigma_tol factor of the coarse stage */
 #define LM_COST_NOISE 1e-12 /* relative rounding noise of F allowed in the minimum test */
 
 void starcal_lm_options_default(starcal_lm_options_t *opt)
@@ -844,7 +845,9 @@ static double step_sigma2(const starcal_lm_t *lm, const double *h)
 // H is not positive definite (the other tests then decide).
 static int gn_step_negligible(starcal_lm_t *lm)
 {
-    const double tol = lm->opt.step_sigma_tol;
+    // The coarse stage only provides the start (and the point of pass 1's scale) of the
+    // full-data passes: LM_COARSE_TOL_FACTOR times looser.
+    const double tol = lm->opt.step_sigma_tol * (lm->coarse_on ? LM_COARSE_TOL_FACTOR : 1.0);
     const uint32_t n = lm->prob.n_params;
     uint32_t idx[STARCAL_LM_NMAX];
     const uint32_t nf = free_index(lm, idx);
