@@ -325,7 +325,9 @@ STARCAL_WUR starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_
  * from x0 to its own convergence, and the solve continues on all blocks from that point
  * (the robust passes' scale, rejection and re-solve, or for plain least squares a
  * re-solve) with the full convergence tests, so the answer is the minimum over all
- * blocks; only the far-from-minimum iterations cost less than a full sweep. With a
+ * blocks; only the far-from-minimum iterations cost less than a full sweep. The coarse
+ * stage stops at 100 x step_sigma_tol (its answer is only a start) and, once its steps
+ * shrink 10x per iteration, its trials are gradient-only (options.reuse_h). With a
  * robust loss the scale of pass 1 is then measured (on all blocks) at the coarse
  * solution. Call after starcal_lm_init and before the first starcal_lm_step.
  * @param lm initialised context, non-NULL.
