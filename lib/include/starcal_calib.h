@@ -59,7 +59,8 @@
  * the largest share of the weakest eigenvector); insufficient_rotation and, when the
  * mounting is estimated, mounting_unobservable (the second principal extent of the
  * gyro-measured rotation vectors below min_rotation_rad); no_improvement (per-frame
- * refit RMS of the new camera not below the installed camera's on the same data).
+ * refit RMS of the new camera not below the installed camera's on the same data by more
+ * than the relative STARCAL_CALIB_IMPROVEMENT_MIN_REL).
  * Non-gating: outliers_rejected:<n>. Correlations are reported and never gate.
  */
 #ifndef STARCAL_CALIB_H
@@ -214,6 +215,15 @@ typedef struct starcal_calib_config {
                                                  the residuals (default); 1 = the Cramér–Rao
                                                  bound at the stated noise */
     starcal_lm_options_t lm;                /**< solver options (starcal_lm_options_default) */
+    uint8_t no_coarse;                      /**< ACFCM: 1 = no coarse stage; default 0: with at
+                                                 least 2 STARCAL_CALIB_COARSE_MIN_OBS star
+                                                 images the LM's pass 0 runs on every S-th
+                                                 frame of each segment (S = n_obs /
+                                                 STARCAL_CALIB_COARSE_MIN_OBS, at most
+                                                 STARCAL_CALIB_COARSE_MAX_STRIDE) and the
+                                                 solve then finishes on all star images
+                                                 (starcal_lm_problem_t.coarse): same minimum,
+                                                 fewer full sweeps */
     /* gates */
     double residual_factor;                 /**< default 2.0 */
     double residual_floor_px;               /**< default 0.02 */
@@ -270,6 +280,18 @@ typedef struct starcal_calib_result_s {
     double increment_chi2_dof;          /**< gyro_map: Σ|δ_k − δ_{k−1}|²/q_k / (3 links) */
 } starcal_calib_result_t;
 
+/** Smallest relative decrease of the refit RMS that counts as an improvement (the
+ * no_improvement gate): far above the numerical spread of two refits of one camera
+ * (~1e-8), far below any calibration change that matters. */
+#define STARCAL_CALIB_IMPROVEMENT_MIN_REL 1e-6
+
+/** Star images per coarse-stage subset (see starcal_calib_config_t.no_coarse). */
+#define STARCAL_CALIB_COARSE_MIN_OBS 1500u
+/** Largest frame stride of the coarse stage. */
+#define STARCAL_CALIB_COARSE_MAX_STRIDE 16u
+/** Runs of the coarse stage: one per chosen frame (stride >= 2). */
+#define STARCAL_CALIB_COARSE_MAX_RUNS (STARCAL_MAX_CALIB_FRAMES / 2u + STARCAL_MAX_CALIB_SEGMENTS)
+
 /** Stars per frame used by IAICM (2n-3 angles fit one LM block). */
 #define STARCAL_CALIB_IAICM_MAX_STARS ((STARCAL_LM_MAX_BLOCK_ROWS + 3) / 2)
 
@@ -297,6 +319,9 @@ typedef struct starcal_calib {
     int32_t slot_to_lm[STARCAL_CALIB_NSLOTS];
     uint8_t lm_to_slot[STARCAL_MAX_LM_PARAMS];
     uint32_t n_lm;
+    uint32_t n_jd;                 /* free intrinsics: their slots and LM columns */
+    uint8_t jd_slot[7];
+    uint32_t jd_lm[7];
     double q_si_ref0[STARCAL_MAX_CALIB_SEGMENTS][4];
     double q_sg0[4];
     uint32_t seg_ref[STARCAL_MAX_CALIB_SEGMENTS];
@@ -305,7 +330,9 @@ typedef struct starcal_calib {
     uint32_t last_block;
     double x_cur[STARCAL_MAX_LM_PARAMS];
     double q_si[STARCAL_MAX_CALIB_FRAMES][4];   /* per-frame attitude (BA / refit) */
-    double q_si_inst[STARCAL_MAX_CALIB_FRAMES][4];
+    double inst_ss[STARCAL_MAX_CALIB_FRAMES];   /* INIT refit: squared residuals [px²] */
+    uint32_t inst_n[STARCAL_MAX_CALIB_FRAMES];  /* and star images (0: no refit) */
+    uint8_t init_is_installed;                  /* INIT camera == installed camera */
     double a_k[STARCAL_MAX_CALIB_FRAMES][3][3]; /* bias integral A_k per frame */
     double w_k[STARCAL_MAX_CALIB_FRAMES][3];    /* frame rate in G_k [rad/s] */
     double post[64];
@@ -315,7 +342,12 @@ typedef struct starcal_calib {
     double gyro_r[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS]; /* sum P P^T dt */
     double gyro_d[STARCAL_MAX_LM_PARAMS][3];    /* sum B_k A_k */
     double gyro_sdt;
-    double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
+    union {
+        /* post sweep: the gyro term M; IAICM's LM: the angle covariance */
+        double mwork[STARCAL_LM_MAX_BLOCK_ROWS * STARCAL_LM_MAX_BLOCK_ROWS];
+        /* ACFCM's LM (until the post sweep): the coarse-stage frames' star images */
+        starcal_lm_range_t coarse[STARCAL_CALIB_COARSE_MAX_RUNS];
+    };
     double jwork[STARCAL_LM_MAX_BLOCK_ROWS][2 * STARCAL_LM_MAX_BLOCK_ROWS];
     uint8_t prescreen_bad[(STARCAL_MAX_LM_BLOCKS + 7) / 8]; /* gross outliers at init */
     uint32_t n_prescreen_bad;
@@ -325,6 +357,7 @@ typedef struct starcal_calib {
     double scr_cov[STARCAL_MAX_LM_PARAMS][STARCAL_MAX_LM_PARAMS];
     double prep_x[STARCAL_MAX_LM_PARAMS]; /* parameters the model cache was built for */
     uint32_t prep_gen;
+    uint32_t prep_sweep;          /* solver sweep the cache was last checked in */
     double prep_store[192];       /* model terms at prep_x (private layout) */
     double fcache_store[96];      /* frame-level model terms (private layout) */
     double chain_m[STARCAL_LM_FACT_CHAIN * STARCAL_MAX_LM_PARAMS]; /* frame chain in LM columns */

@@ -25,7 +25,10 @@ enum { PH_INIT = 1, PH_LM = 2, PH_POST = 3, PH_MAP = 4 };
 #define K_PI 3.14159265358979323846
 #define DEG (K_PI / 180.0)
 #define REFIT_ITERS 8
-#define REFIT_TOL_RAD 1e-13
+#define REFIT_TOL_RAD 1e-13       /* BA's per-frame attitudes (variable projection) */
+#define REFIT_START_TOL_RAD 1e-7  /* init and statistics refits: 4e-4 px at f/pitch 4000 px; the
+                                     reported SS is the Gauss-Newton prediction at the
+                                     step, whose error is third order (< 1e-12 px² a star) */
 #define IAICM_MAX_STARS STARCAL_CALIB_IAICM_MAX_STARS
 #define HANDEYE_MIN_ANGLE_RAD (2.0 * DEG)
 
@@ -60,6 +63,25 @@ void starcal_calib_config_default(starcal_calib_config_t *cfg)
 }
 
 /* ---- small helpers ------------------------------------------------------------------ */
+
+// Per-star-image kernels of the hot paths, the same expressions as starcal_m3_mulv and
+// starcal_v3_cross (math.c; bit-identical) without the cross-unit call.
+static inline void mulv3(const double m[3][3], const double v[3], double out[3])
+{
+    for (int i = 0; i < 3; ++i) {
+        out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+    }
+}
+
+static inline void cross3(const double a[3], const double b[3], double out[3])
+{
+    const double x = a[1] * b[2] - a[2] * b[1];
+    const double y = a[2] * b[0] - a[0] * b[2];
+    const double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
 
 static int finite3(const double v[3])
 {
@@ -187,11 +209,23 @@ static int obs_rejected(const starcal_calib_t *c, uint32_t i)
 
 /* ---- per-frame attitude refit (BA elimination, IAICM residual, no_improvement) ------ */
 
+// Outputs of refit_frame (each optional).
+typedef struct {
+    double ss;       // += squared residuals [px²] at the refit attitude
+    uint32_t n;      // += star images in ss
+    double worst_px; // largest residual of the last evaluated pass [px] (1e300: a star
+                     // image without a direction or not imaged)
+    uint32_t worst;  // its star image
+} refit_out_t;
+
 // Gauss–Newton for C_SI of frame k on the pixel residuals of its usable star images:
-// left perturbation C ← exp([δx]) C, ∂s/∂δ = -[s x]. Adds the squared residuals [px²]
-// at the final attitude to *ss and the count to *n when they are non-NULL.
+// left perturbation C ← exp([δx]) C, ∂s/∂δ = -[s x]. Stops when the step is below `tol`
+// [rad] or after REFIT_ITERS steps. With `out`, its sums get the squared residuals at the
+// final attitude: after a converged step the Gauss–Newton prediction SS + gᵀδ (δ = -H⁻¹g,
+// g = Σ Jᵀr, the minimum of the local quadratic model; its error is of higher order in
+// |δ| < tol), after the iteration bound the SS of a last pass at the final attitude.
 static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, uint32_t k,
-                        double q[4], double *ss, uint32_t *n)
+                        double q[4], double tol, refit_out_t *out)
 {
     const starcal_calib_frame_t *fr = &c->data.frames[k];
     for (int it = 0; it <= REFIT_ITERS; ++it) {
@@ -200,6 +234,8 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
         double h[9] = {0};
         double g[3] = {0};
         double sum2 = 0.0;
+        double worst2 = -1.0;
+        uint32_t worst = 0;
         uint32_t used = 0;
         for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
             if (obs_rejected(c, i)) {
@@ -207,17 +243,27 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             }
             const starcal_calib_obs_t *o = &c->data.obs[i];
             double u[3];
-            if (star_dir(c, o, u) != STARCAL_OK) {
-                continue;
-            }
             double s[3];
-            starcal_m3_mulv(CM3(r3), u, s);
             double uv[2];
             double js[2][3];
-            if (starcal_camera_project(cam, s, uv, NULL, js) != STARCAL_OK) {
+            int ok = (star_dir(c, o, u) == STARCAL_OK) ? 1 : 0;
+            if (ok) {
+                mulv3(CM3(r3), u, s);
+                ok = (starcal_camera_project(cam, s, uv, NULL, js) == STARCAL_OK) ? 1 : 0;
+            }
+            if (!ok) {
+                if (worst2 < 1e300) {
+                    worst2 = 1e300;
+                    worst = i;
+                }
                 continue;
             }
             const double res[2] = {uv[0] - (double)o->u_px, uv[1] - (double)o->v_px};
+            const double e2 = res[0] * res[0] + res[1] * res[1];
+            if (e2 > worst2) {
+                worst2 = e2;
+                worst = i;
+            }
             double sk[3][3];
             starcal_m3_skew(s, sk);
             double jr[2][3];
@@ -234,18 +280,20 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
                     }
                 }
             }
-            sum2 += res[0] * res[0] + res[1] * res[1];
+            sum2 += e2;
             ++used;
+        }
+        if (out != NULL) {
+            out->worst_px = (worst2 >= 1e300) ? 1e300 : sqrt(fmax(worst2, 0.0));
+            out->worst = worst;
         }
         if (used < 2) {
             return;
         }
         if (it == REFIT_ITERS) {
-            if (ss != NULL) {
-                *ss += sum2;
-            }
-            if (n != NULL) {
-                *n += used;
+            if (out != NULL) {
+                out->ss += sum2;
+                out->n += used;
             }
             return;
         }
@@ -265,8 +313,12 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
         if (starcal_q_normalize(qn, q) != STARCAL_OK) {
             return;
         }
-        if (starcal_v3_norm(d) < REFIT_TOL_RAD) {
-            it = REFIT_ITERS - 1; // one more pass to collect the residuals
+        if (starcal_v3_norm(d) < tol) {
+            if (out != NULL) {
+                out->ss += fmax(sum2 + g[0] * d[0] + g[1] * d[1] + g[2] * d[2], 0.0);
+                out->n += used;
+            }
+            return;
         }
     }
 }
@@ -496,7 +548,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     }
     *ch = cp;
     double s[3];
-    starcal_m3_mulv(CM3(cp->ck), u, s);
+    mulv3(CM3(cp->ck), u, s);
     double jsw[2][3] = {{0.0}}; // written by obs_residual when jv is wanted
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
@@ -504,7 +556,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     if (jv != NULL) {
         // jv = jsw (-[s x]): row a is s x jsw_a.
         for (int a = 0; a < 2; ++a) {
-            starcal_v3_cross(s, jsw[a], jv[a]);
+            cross3(s, jsw[a], jv[a]);
         }
     }
     return STARCAL_OK;
@@ -912,14 +964,13 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
     out->nv = 3;
     out->chain = fc->k;
     out->chain_m = c->chain_m;
-    uint32_t nd = 0;
-    for (uint32_t q = 0; q < 7; ++q) {
-        if (c->slot_to_lm[q] >= 0) {
-            out->jd_col[nd] = (uint32_t)c->slot_to_lm[q];
-            out->jd[0][nd] = jp[0][q];
-            out->jd[1][nd] = jp[1][q];
-            ++nd;
-        }
+    // The free intrinsics (slot and LM column of each, listed by build_problem).
+    const uint32_t nd = c->n_jd;
+    for (uint32_t a = 0; a < nd; ++a) {
+        const uint32_t q = c->jd_slot[a];
+        out->jd_col[a] = c->jd_lm[a];
+        out->jd[0][a] = jp[0][q];
+        out->jd[1][a] = jp[1][q];
     }
     out->nd = nd;
     for (int a = 0; a < 2; ++a) {
@@ -941,10 +992,15 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
         return STARCAL_OK;
     }
     prep_t *pc = (prep_t *)(void *)c->prep_store;
-    if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
-        prepare(c, x, pc);
-        memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
-        c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+    // Within one sweep of the solver x does not change (starcal_lm_block_t.sweep): the
+    // values are compared once per sweep.
+    if (c->prep_gen == 0 || out->sweep != c->prep_sweep) {
+        if (c->prep_gen == 0 || !same_values(c->prep_x, x, c->n_lm)) {
+            prepare(c, x, pc);
+            memcpy(c->prep_x, x, sizeof(double) * c->n_lm);
+            c->prep_gen = (c->prep_gen == UINT32_MAX) ? 1u : c->prep_gen + 1u;
+        }
+        c->prep_sweep = out->sweep;
     }
     const prep_t *pp = pc;
     fcache_t *fc = (fcache_t *)(void *)c->fcache_store;
@@ -965,7 +1021,7 @@ static starcal_status_t calib_eval(void *user, uint32_t b, const double *x, int 
     } else {
         const uint32_t k = c->data.obs[b].frame;
         if ((int32_t)k != c->last_frame || b <= c->last_block) {
-            refit_frame(c, &pp->cam, k, c->q_si[k], NULL, NULL);
+            refit_frame(c, &pp->cam, k, c->q_si[k], REFIT_TOL_RAD, NULL);
             c->last_frame = (int32_t)k;
         }
         c->last_block = b;
@@ -1148,6 +1204,33 @@ static uint32_t add_slot(starcal_calib_t *c, starcal_lm_problem_t *p, uint32_t s
     return 1;
 }
 
+// Coarse stage of the LM (starcal_lm_problem_t.coarse): the star images of every S-th
+// frame of each segment, counted from its reference frame, S = n_obs / COARSE_MIN_OBS
+// capped at COARSE_MAX_STRIDE; none below S = 2. The frames spread over the whole window,
+// so the subset sees every rotation axis the data see.
+static uint32_t coarse_runs(starcal_calib_t *c)
+{
+    uint32_t stride = c->data.n_obs / STARCAL_CALIB_COARSE_MIN_OBS;
+    if (stride > STARCAL_CALIB_COARSE_MAX_STRIDE) {
+        stride = STARCAL_CALIB_COARSE_MAX_STRIDE;
+    }
+    uint32_t n = 0;
+    if (stride < 2u) {
+        return 0;
+    }
+    for (uint32_t k = 0; k < c->data.n_frames; ++k) {
+        const starcal_calib_frame_t *fr = &c->data.frames[k];
+        const uint32_t ref = c->seg_ref[fr->segment];
+        if ((k - ref) % stride != 0u || fr->n_obs == 0u || n >= STARCAL_CALIB_COARSE_MAX_RUNS) {
+            continue;
+        }
+        c->coarse[n].first = fr->first_obs;
+        c->coarse[n].count = fr->n_obs;
+        ++n;
+    }
+    return n;
+}
+
 // Builds the parameter map and the LM problem; called after the INIT sweep.
 static starcal_status_t build_problem(starcal_calib_t *c)
 {
@@ -1204,14 +1287,28 @@ static starcal_status_t build_problem(starcal_calib_t *c)
     if (c->n_lm == 0) {
         return STARCAL_ERR_LM_NO_PARAMS;
     }
+    c->n_jd = 0;
+    for (uint32_t q = 0; q < 7; ++q) {
+        if (c->slot_to_lm[q] >= 0) {
+            c->jd_slot[c->n_jd] = (uint8_t)q;
+            c->jd_lm[c->n_jd] = (uint32_t)c->slot_to_lm[q];
+            ++c->n_jd;
+        }
+    }
     p.n_params = c->n_lm;
     p.n_local = (m == STARCAL_CALIB_BA) ? 3u : 0u;
     p.n_blocks = (m == STARCAL_CALIB_IAICM) ? c->data.n_frames : c->data.n_obs;
+
     c->last_frame = -1;
     c->last_block = 0;
     c->prep_gen = 0;
     ((fcache_t *)(void *)c->fcache_store)->gen = 0;
-    return starcal_lm_init(&c->lm, &c->cfg.lm, &p);
+    const starcal_status_t st = starcal_lm_init(&c->lm, &c->cfg.lm, &p);
+    if (st != STARCAL_OK || m != STARCAL_CALIB_ACFCM || c->cfg.no_coarse) {
+        return st;
+    }
+    // The runs are built from validated frames (ascending, inside n_obs): cannot fail.
+    return starcal_lm_set_coarse(&c->lm, c->coarse, coarse_runs(c));
 }
 
 starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_config_t *cfg,
@@ -1312,6 +1409,13 @@ starcal_status_t starcal_calib_start(starcal_calib_t *c, const starcal_calib_con
     c->init_model.camera.pu_mm = c->installed.camera.pu_mm;
     c->init_model.camera.pv_mm = c->installed.camera.pv_mm;
     memcpy(c->q_sg0, c->init_model.q_sg, sizeof c->q_sg0);
+    {
+        double pa[7];
+        double pb[7];
+        starcal_camera_params_to_array(&c->init_model.camera.p, pa);
+        starcal_camera_params_to_array(&c->installed.camera.p, pb);
+        c->init_is_installed = same_values(pa, pb, 7u) ? 1u : 0u;
+    }
     memset(&c->res, 0, sizeof c->res);
     for (uint32_t s = 0; s < STARCAL_CALIB_NSLOTS; ++s) {
         c->slot_to_lm[s] = -1;
@@ -1415,46 +1519,33 @@ static void init_frame(starcal_calib_t *c, uint32_t k)
         ++used;
     }
     double q[4] = {1.0, 0.0, 0.0, 0.0};
+    c->inst_ss[k] = 0.0;
+    c->inst_n[k] = 0;
     if (used >= 2 && horn_quat(CM3(s3), q) == STARCAL_OK) {
-        refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+        refit_out_t ro;
+        memset(&ro, 0, sizeof ro);
+        refit_frame(c, &c->init_model.camera, k, q, REFIT_START_TOL_RAD, &ro);
         // Gross-outlier screen: drop the worst star image while it is further than
-        // prescreen_px from the fit and refit (at most a third of the frame).
+        // prescreen_px from the fit (its residual in the refit's last pass, within
+        // REFIT_START_TOL_RAD of the final attitude) and refit (at most a third of the
+        // frame).
         for (uint32_t round = 0; c->cfg.prescreen_px > 0.0 && round < used / 3u; ++round) {
-            double worst = 0.0;
-            uint32_t wi = 0;
-            double r3[3][3];
-            starcal_q_to_m3(q, r3);
-            for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
-                if (obs_rejected(c, i)) {
-                    continue;
-                }
-                const starcal_calib_obs_t *o = &c->data.obs[i];
-                double u[3];
-                double e = 1e300;
-                if (star_dir(c, o, u) == STARCAL_OK) {
-                    double s[3];
-                    double uv[2];
-                    starcal_m3_mulv(CM3(r3), u, s);
-                    if (starcal_camera_project(&c->init_model.camera, s, uv, NULL, NULL) ==
-                        STARCAL_OK) {
-                        e = starcal_hypot(uv[0] - (double)o->u_px, uv[1] - (double)o->v_px);
-                    }
-                }
-                if (e > worst) {
-                    worst = e;
-                    wi = i;
-                }
-            }
-            if (!(worst > c->cfg.prescreen_px)) {
+            if (!(ro.worst_px > c->cfg.prescreen_px)) {
                 break;
             }
+            const uint32_t wi = ro.worst;
             c->prescreen_bad[wi >> 3] = (uint8_t)(c->prescreen_bad[wi >> 3] | (1u << (wi & 7u)));
             ++c->n_prescreen_bad;
-            refit_frame(c, &c->init_model.camera, k, q, NULL, NULL);
+            ro.ss = 0.0;
+            ro.n = 0;
+            refit_frame(c, &c->init_model.camera, k, q, REFIT_START_TOL_RAD, &ro);
         }
+        // With the installed camera this is the post sweep's installed-camera refit of the
+        // frame as long as the LM rejects none of its star images (post_frame).
+        c->inst_ss[k] = ro.ss;
+        c->inst_n[k] = ro.n;
     }
     memcpy(c->q_si[k], q, sizeof q);
-    memcpy(c->q_si_inst[k], q, sizeof q);
 }
 
 // Hand-eye: log(C_{S_k S_r}) = C_SG log(C_{G_k G_r}); Horn on the axis pairs weighted
@@ -1514,7 +1605,17 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     fcache_t fcl;
     fcl.gen = 0;
     fcl.stamp = 0;
+    fcl.k = 0;
+    fcl.per_frame = 0;
     uint32_t used = 0;
+    // ACFCM with one chain per frame (no row time): the star images are evaluated in the
+    // factored form; the gyro term and the refit's first Gauss–Newton step come from
+    // per-frame sums (see post_fused_frame).
+    const int fused = (m == STARCAL_CALIB_ACFCM && c->cfg.row_time_s == 0.0) ? 1 : 0;
+    double s_pv[7][3] = {{0.0}}; // Σ jpᵀ jv (whitened)
+    double s_vv[3][3] = {{0.0}}; // Σ jvᵀ jv
+    double s_vr[3] = {0.0};      // Σ jvᵀ r
+    double s_rr = 0.0;           // Σ |r|²
     for (uint32_t i = fr->first_obs; i < fr->first_obs + fr->n_obs; ++i) {
         if (obs_rejected(c, i)) {
             continue;
@@ -1524,7 +1625,27 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         double je[2][3];
         double jl[2][3];
         starcal_status_t st = 1;
-        if (m == STARCAL_CALIB_ACFCM) {
+        if (fused) {
+            chain_t local;
+            const chain_t *ch = NULL;
+            double jp[2][7];
+            double jv[2][3];
+            st = acfcm_star(c, p, 1u, &fcl, i, r, gyro ? jp : NULL, jv, &local, &ch);
+            if (st == STARCAL_OK) {
+                for (int a = 0; a < 2; ++a) {
+                    for (int e = 0; e < 3; ++e) {
+                        for (int q = 0; gyro && q < 7; ++q) {
+                            s_pv[q][e] += jp[a][q] * jv[a][e];
+                        }
+                        for (int f = 0; f < 3; ++f) {
+                            s_vv[e][f] += jv[a][e] * jv[a][f];
+                        }
+                        s_vr[e] += jv[a][e] * r[a];
+                    }
+                }
+                s_rr += r[0] * r[0] + r[1] * r[1];
+            }
+        } else if (m == STARCAL_CALIB_ACFCM) {
             st = acfcm_obs(c, p, 1u, &fcl, i, r, gyro ? js : NULL, gyro ? je : NULL);
         } else if (m == STARCAL_CALIB_LAB) {
             st = lab_obs(c, p, i, r, NULL);
@@ -1542,7 +1663,7 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         c->post[POST_SU] += r[0] * r[0] * sg * sg;
         c->post[POST_SV] += r[1] * r[1] * sg * sg;
         c->post[POST_N] += 1.0;
-        if (gyro) {
+        if (gyro && !fused) {
             for (uint32_t a = 0; a < n; ++a) {
                 const uint32_t sl = c->lm_to_slot[a];
                 for (int d = 0; d < 3; ++d) {
@@ -1553,6 +1674,39 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     }
     if (used > 0 || m == STARCAL_CALIB_IAICM) {
         c->post[POST_FRAMES] += 1.0;
+    }
+    const int fused_ok = (fused && used > 0 && fcl.gen == 1u && fcl.k == k && fcl.per_frame) ? 1 : 0;
+    if (fused_ok && gyro) {
+        // Σ_i jsᵀ je with js = [jp | jv B] and je = jv M (acfcm_obs):
+        // intrinsic column q: (S_pv M)[q], chain column b: (Bᵀ S_vv M)[b].
+        const chain_t *ch = &fcl.ch;
+        double t[3][3];
+        starcal_m3_mul(CM3(s_vv), CM3(ch->mm), t);
+        const uint32_t seg = fr->segment;
+        for (uint32_t a = 0; a < n; ++a) {
+            const uint32_t sl = c->lm_to_slot[a];
+            int col = -1;
+            if (sl >= STARCAL_CALIB_SLOT_ATT + 3u * seg && sl < STARCAL_CALIB_SLOT_ATT + 3u * seg + 3u) {
+                col = CH_ATT + (int)(sl - STARCAL_CALIB_SLOT_ATT - 3u * seg);
+            } else if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
+                col = CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
+            } else if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
+                col = CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
+            } else if (sl == STARCAL_CALIB_SLOT_TIME) {
+                col = CH_TIME;
+            }
+            for (int d = 0; d < 3; ++d) {
+                double v = 0.0;
+                for (int e = 0; e < 3; ++e) {
+                    if (sl < 7u) {
+                        v += s_pv[sl][e] * ch->mm[e][d];
+                    } else if (col >= 0) {
+                        v += ch->b[e][col] * t[e][d];
+                    }
+                }
+                bk[a][d] = v;
+            }
+        }
     }
     if (m != STARCAL_CALIB_LAB) {
         // Attitude refit with the new camera (BA: from its own attitude; ACFCM: from the
@@ -1575,19 +1729,70 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
             starcal_q_mul(qsg, dq, t);
             starcal_q_mul(t, qsgc, t2);
             starcal_q_mul(t2, qri, q);
+            if (fcl.gen == 1u && fcl.k == k && fcl.per_frame) {
+                // The model's own attitude of the frame (bias and time offset applied):
+                // the refit's minimum is the same, reached in fewer steps.
+                starcal_q_from_m3(CM3(fcl.ch.ck), q);
+            }
         } else {
             memcpy(q, c->q_si[k], sizeof q);
         }
-        double ss = 0.0;
-        uint32_t cnt = 0;
-        refit_frame(c, &p->cam, k, q, &ss, &cnt);
-        c->post[POST_REFIT_SS] += ss;
-        c->post[POST_REFIT_N] += (double)cnt;
-        ss = 0.0;
-        cnt = 0;
-        refit_frame(c, &c->installed.camera, k, c->q_si_inst[k], &ss, &cnt);
-        c->post[POST_INST_SS] += ss;
-        c->post[POST_INST_N] += (double)cnt;
+        refit_out_t ro;
+        memset(&ro, 0, sizeof ro);
+        if (fused_ok && used >= 2) {
+            // First Gauss–Newton step of the refit from the model's attitude C (q above):
+            // its Jacobian -∂r/∂s [s x] is jv and its residual r (σ_c-whitened, so in px
+            // H = σ² S_vv, g = σ² S_vr, SS = σ² S_rr), as in refit_frame.
+            const double sg2 = c->cfg.centroid_sigma_px * c->cfg.centroid_sigma_px;
+            double hh[9];
+            for (int a = 0; a < 3; ++a) {
+                for (int b = 0; b < 3; ++b) {
+                    hh[a * 3 + b] = s_vv[a][b];
+                }
+            }
+            double d[3] = {0.0, 0.0, 0.0};
+            const double mg[3] = {-s_vr[0], -s_vr[1], -s_vr[2]};
+            int ok = (starcal_mat_cholesky(3, hh) == STARCAL_OK) ? 1 : 0;
+            if (ok) {
+                starcal_mat_chol_solve(3, hh, mg, d);
+                ok = finite3(d);
+            }
+            if (ok && starcal_v3_norm(d) < REFIT_START_TOL_RAD) {
+                ro.ss = sg2 * fmax(s_rr + s_vr[0] * d[0] + s_vr[1] * d[1] + s_vr[2] * d[2], 0.0);
+                ro.n = used;
+            } else if (ok) {
+                double dq[4];
+                double qn[4];
+                starcal_q_exp(d, dq);
+                starcal_q_mul(dq, q, qn);
+                if (starcal_q_normalize(qn, q) == STARCAL_OK) {
+                    refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+                }
+            }
+        } else {
+            refit_frame(c, &p->cam, k, q, REFIT_START_TOL_RAD, &ro);
+        }
+        c->post[POST_REFIT_SS] += ro.ss;
+        c->post[POST_REFIT_N] += (double)ro.n;
+        memset(&ro, 0, sizeof ro);
+        int reuse = (c->init_is_installed && c->inst_n[k] > 0u) ? 1 : 0;
+        for (uint32_t i = fr->first_obs; reuse && i < fr->first_obs + fr->n_obs; ++i) {
+            reuse = (m == STARCAL_CALIB_IAICM) ? !starcal_lm_block_rejected(&c->lm, k)
+                                                : !starcal_lm_block_rejected(&c->lm, i);
+        }
+        if (reuse) {
+            // Same camera, start and star images as the INIT sweep's refit: its result.
+            ro.ss = c->inst_ss[k];
+            ro.n = c->inst_n[k];
+        } else {
+            // From the frame's INIT attitude (BA: its final one; the refit's minimum does
+            // not depend on the start).
+            double qi[4];
+            memcpy(qi, c->q_si[k], sizeof qi);
+            refit_frame(c, &c->installed.camera, k, qi, REFIT_START_TOL_RAD, &ro);
+        }
+        c->post[POST_INST_SS] += ro.ss;
+        c->post[POST_INST_N] += (double)ro.n;
     }
     if (!gyro) {
         return;
@@ -2041,7 +2246,11 @@ static void build_result(starcal_calib_t *c)
             }
         }
     }
-    if (g->method != STARCAL_CALIB_LAB && !(r->refit_rms_px < r->refit_rms_installed_px)) {
+    // An improvement must exceed the numerical spread of two refits of one camera (the
+    // refit RMS of a re-calibration on the same data differs from the installed camera's
+    // by ~1e-8 relative, either way): STARCAL_CALIB_IMPROVEMENT_MIN_REL.
+    if (g->method != STARCAL_CALIB_LAB &&
+        !(r->refit_rms_px < r->refit_rms_installed_px * (1.0 - STARCAL_CALIB_IMPROVEMENT_MIN_REL))) {
         f |= STARCAL_CALIB_F_NO_IMPROVEMENT;
     }
     if (r->outliers_rejected > 0) {
@@ -2474,6 +2683,7 @@ starcal_status_t starcal_calib_debug_eval(starcal_calib_t *c, uint32_t b, const 
         }
         st = (st > 0) ? STARCAL_OK : st;
     } else {
+        out->sweep = c->prep_sweep + 1u; // not the solver's: x is compared with the cache
         st = calib_eval(c, b, x, want_j, out);
         if (st == STARCAL_OK) {
             st = starcal_lm_block_densify(out, c->n_lm);

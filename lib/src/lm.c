@@ -22,6 +22,8 @@ enum {
 
 #define LM_MU_MAX 1e32
 #define LM_SINGULAR_COND 1e300
+#define LM_REUSE_CONTRACTION 0.1 /* gradient-only trials while the steps shrink this fast */
+#define LM_COARSE_TOL_FACTOR 100.0 /* step_sigma_tol factor of the coarse stage */
 #define LM_COST_NOISE 1e-12 /* relative rounding noise of F allowed in the minimum test */
 
 void starcal_lm_options_default(starcal_lm_options_t *opt)
@@ -38,6 +40,8 @@ void starcal_lm_options_default(starcal_lm_options_t *opt)
     opt->loss_k = 2.0;
     opt->reject_sigma = 5.0;
     opt->max_passes = 4;
+    opt->step_sigma_tol = 1e-5;
+    opt->reuse_h = 1;
 }
 
 static int is_finite(double v)
@@ -55,6 +59,33 @@ static int bit_get(const uint8_t *bits, uint32_t i)
     return (bits[i >> 3] >> (i & 7u)) & 1;
 }
 
+// Start a sweep over the blocks (the coarse runs only during the coarse stage).
+static void sweep_reset(starcal_lm_t *lm)
+{
+    ++lm->sweep_id; // every change of x or xt is followed by a new sweep
+    lm->coarse_run = 0;
+    lm->next_block = lm->coarse_on ? lm->coarse[0].first : 0u;
+}
+
+// 1 when the sweep has passed its last block; in the coarse stage next_block then moves
+// to the next run when it has left the current one.
+static int sweep_end(starcal_lm_t *lm)
+{
+    if (!lm->coarse_on) {
+        return (lm->next_block >= lm->prob.n_blocks) ? 1 : 0;
+    }
+    const starcal_lm_range_t *r = &lm->coarse[lm->coarse_run];
+    if (lm->next_block < r->first + r->count) {
+        return 0;
+    }
+    ++lm->coarse_run;
+    if (lm->coarse_run >= lm->n_coarse) {
+        return 1;
+    }
+    lm->next_block = lm->coarse[lm->coarse_run].first;
+    return 0;
+}
+
 starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *opt,
                                  const starcal_lm_problem_t *prob)
 {
@@ -67,11 +98,12 @@ starcal_status_t starcal_lm_init(starcal_lm_t *lm, const starcal_lm_options_t *o
     } else {
         starcal_lm_options_default(&o);
     }
-    if (o.max_iterations < 1 || o.max_iterations > 10000 || o.max_passes > 20) {
+    if (o.max_iterations < 1 || o.max_iterations > 10000 || o.max_passes > 20 || o.reuse_h > 1) {
         return STARCAL_ERR_CONFIG;
     }
     if (!is_finite(o.gradient_tol) || !is_finite(o.step_tol) || !is_finite(o.cost_tol) ||
         !is_finite(o.initial_tau) || !is_finite(o.loss_k) || !is_finite(o.reject_sigma) ||
+        !is_finite(o.step_sigma_tol) || o.step_sigma_tol < 0.0 ||
         o.gradient_tol < 0.0 || o.step_tol < 0.0 || o.cost_tol < 0.0 ||
         !(o.initial_tau > 0.0) || o.initial_tau > 1e6 || !(o.loss_k > 0.0) ||
         o.reject_sigma < 0.0) {
@@ -173,8 +205,45 @@ static void robust(const starcal_lm_t *lm, double t2, uint32_t rows, double *w, 
     *rho = c * c * starcal_log1p(z);
 }
 
+// Histogram of |r_i| over [0, hmax) in STARCAL_LM_HIST_BINS bins plus an overflow bin;
+// returns the block's |r_b|²/m_b (for the largest of a sweep).
+static double hist_add(uint32_t *hist, uint32_t *count, double hmax, const starcal_lm_block_t *b)
+{
+    for (uint32_t r = 0; r < b->rows; ++r) {
+        const double a = fabs(b->r[r]);
+        uint32_t k = STARCAL_LM_HIST_BINS;
+        if (a < hmax) {
+            k = (uint32_t)(a / hmax * (double)STARCAL_LM_HIST_BINS);
+            if (k >= STARCAL_LM_HIST_BINS) {
+                k = STARCAL_LM_HIST_BINS - 1u;
+            }
+        }
+        ++hist[k];
+        ++*count;
+    }
+    return block_sq(b) / (double)b->rows;
+}
+
 static void acc_reset(starcal_lm_t *lm)
 {
+    // The residual histogram of this evaluation sweep, over the range the scale sweep at
+    // x would use (10 x the RMS component at x; 0 = unknown yet, no histogram).
+    // Built where a pass can end without another sweep: its first evaluation and the sweep
+    // renewing H (finish_pass), and in trial sweeps that build H (a pass can end there).
+    const int want = (lm->trial_is_initial || lm->confirm || !lm->gonly) ? 1 : 0;
+    lm->thist_max = (want && lm->rows > 0 && lm->r2_at_x > 0.0)
+                        ? 10.0 * sqrt(lm->r2_at_x / (double)lm->rows)
+                        : 0.0;
+    if (lm->thist_max > 0.0) {
+        memset(lm->thist, 0, sizeof lm->thist);
+    }
+    lm->thist_count = 0;
+    lm->thist_t2r_max = 0.0;
+    lm->thist_full = lm->coarse_on ? 0u : 1u;
+    // Huber's Newton curvature in the H that drives a re-solve's steps (see fold_block).
+    lm->sweep_newton = (lm->opt.reuse_h && lm->prob.n_local == 0 &&
+                        lm->opt.loss == STARCAL_LM_LOSS_HUBER && !lm->confirm && !lm->gonly &&
+                        (lm->pass > 0 || lm->after_coarse)) ? 1u : 0u;
     const uint32_t n = lm->prob.n_params;
     memset(lm->acc_h, 0, sizeof(double) * n * n);
     memset(lm->acc_g, 0, sizeof(double) * n);
@@ -279,6 +348,22 @@ static void chain_flush(starcal_lm_t *lm)
         return;
     }
     lm->ch_open = 0;
+    if (lm->gonly) {
+        // Gradient-only sweep: g += E gd + Mᵀ gv.
+        for (uint32_t a = 0; a < lm->ch_nd; ++a) {
+            const uint32_t ia = lm->ch_col[a];
+            if (!lm->prob.param[ia].fixed) {
+                lm->acc_g[ia] += lm->ch_gz[a];
+            }
+        }
+        for (uint32_t q = 0; q < lm->ch_nm; ++q) {
+            const uint32_t i = lm->ch_mcol[q];
+            for (uint32_t v = 0; v < lm->ch_nv; ++v) {
+                lm->acc_g[i] += lm->ch_m[(size_t)v * STARCAL_LM_NMAX + i] * lm->ch_gz[lm->ch_nd + v];
+            }
+        }
+        return;
+    }
     const uint32_t n = lm->prob.n_params;
     const uint32_t nd = lm->ch_nd;
     const uint32_t nv = lm->ch_nv;
@@ -395,18 +480,25 @@ static void chain_open(starcal_lm_t *lm, const starcal_lm_block_t *b)
     }
 }
 
-// Fold a factored block with weight w into the open run (a new run when its chain id or
-// direct columns differ from the open one's): U += w z zᵀ, gz += w z r over its rows
-// (z = [jd, jv]), both rows in one sweep of the packed triangle.
-static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
+// 1 when factored block b continues the open run (same chain id, nd, nv and direct
+// columns): its columns were checked when the run opened and M was read then.
+static int chain_continues(const starcal_lm_t *lm, const starcal_lm_block_t *b)
 {
-    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
     int same = (lm->ch_open && lm->ch_id == b->chain && lm->ch_nd == b->nd &&
                 lm->ch_nv == b->nv) ? 1 : 0;
     for (uint32_t a = 0; same && a < b->nd; ++a) {
         same = (lm->ch_col[a] == b->jd_col[a]) ? 1 : 0;
     }
-    if (!same) {
+    return same;
+}
+
+// Fold a factored block with weight w into the open run (a new run unless `cont`, i.e.
+// chain_continues() for it): U += w z zᵀ, gz += w z r over its rows (z = [jd, jv]), both
+// rows in one sweep of the packed triangle.
+static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w, int cont)
+{
+    static const double k_zero[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN] = {0.0};
+    if (!cont) {
         chain_flush(lm);
         chain_open(lm, b);
     }
@@ -421,6 +513,15 @@ static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
     const double wr1 = two ? w * b->r[1] : 0.0;
     double *u = lm->ch_u;
     double *gz = lm->ch_gz;
+    if (lm->gonly) {
+        for (uint32_t i = 0; i < nd; ++i) {
+            gz[i] += d0[i] * wr0 + d1[i] * wr1;
+        }
+        for (uint32_t i = 0; i < nv; ++i) {
+            gz[nd + i] += v0[i] * wr0 + v1[i] * wr1;
+        }
+        return;
+    }
     for (uint32_t i = 0; i < nd; ++i) {
         const double a0 = w * d0[i];
         const double a1 = w * d1[i];
@@ -438,6 +539,31 @@ static void chain_fold(starcal_lm_t *lm, const starcal_lm_block_t *b, double w)
         gz[nd + i] += v0[i] * wr0 + v1[i] * wr1;
         for (uint32_t k = i; k < nv; ++k) {
             *u++ += a0 * v0[k] + a1 * v1[k];
+        }
+    }
+}
+
+// Remove the block's curvature along its residual from the open run (see fold_block):
+// U -= w zr zrᵀ, zr = (r_0 z_0 + r_1 z_1) / |r| over the packed triangle.
+static void newton_downdate_factored(starcal_lm_t *lm, const starcal_lm_block_t *b, double w,
+                                     double t2)
+{
+    const uint32_t nd = b->nd;
+    const uint32_t nv = b->nv;
+    double zr[STARCAL_LM_FACT_DIRECT + STARCAL_LM_FACT_CHAIN];
+    const double it = 1.0 / sqrt(t2);
+    for (uint32_t i = 0; i < nd + nv; ++i) {
+        double v = 0.0;
+        for (uint32_t r = 0; r < b->rows; ++r) {
+            v += b->r[r] * ((i < nd) ? b->jd[r][i] : b->jv[r][i - nd]);
+        }
+        zr[i] = v * it;
+    }
+    double *u = lm->ch_u;
+    for (uint32_t i = 0; i < nd + nv; ++i) {
+        const double a = w * zr[i];
+        for (uint32_t k = i; k < nd + nv; ++k) {
+            *u++ -= a * zr[k];
         }
     }
 }
@@ -508,10 +634,43 @@ static void fold_block(starcal_lm_t *lm, const starcal_lm_block_t *b, int want_j
     }
     double *h = (nl > 0) ? lm->grp_h : lm->acc_h;
     double *g = (nl > 0) ? lm->grp_g : lm->acc_g;
+    // Huber beyond c: the Hessian of rho/2 is w (JᵀJ - (Jᵀr̂)(Jᵀr̂)ᵀ) (rho'' = -c/(2 t³),
+    // Triggs et al. 2000 §4.3): no curvature along the block's own residual. Used for the
+    // steps of a re-solve (faster than the IRLS matrix w JᵀJ, whose extra curvature slows
+    // convergence to a linear rate ~ the share of down-weighted blocks); the covariance
+    // and the final test use a renewing sweep with w JᵀJ (finish_pass).
+    // Only for blocks of two or more rows: a one-row block would lose all its curvature
+    // (measured: a robust re-solve of one-row blocks then stalls at the iteration bound).
+    const int newton =
+        (lm->sweep_newton && want_j && w < 1.0 && t2 > 0.0 && nl == 0 && b->rows >= 2u) ? 1 : 0;
     if (want_j && b->factored) {
-        chain_fold(lm, b, w);
+        chain_fold(lm, b, w, lm->blk_cont);
+        if (newton && !lm->gonly) {
+            newton_downdate_factored(lm, b, w, t2);
+        }
     } else if (want_j) {
-        for (uint32_t r = 0; r < b->rows; ++r) {
+        if (newton && !lm->gonly) {
+            double jr[STARCAL_LM_NMAX];
+            const double it = 1.0 / sqrt(t2);
+            for (uint32_t i = 0; i < n; ++i) {
+                double v = 0.0;
+                for (uint32_t r = 0; r < b->rows; ++r) {
+                    v += b->r[r] * b->j[r][i];
+                }
+                jr[i] = v * it;
+            }
+            for (uint32_t i = 0; i < n; ++i) {
+                for (uint32_t k = i; k < n; ++k) {
+                    h[(size_t)i * n + k] -= w * jr[i] * jr[k];
+                }
+            }
+        }
+        for (uint32_t r = 0; lm->gonly && r < b->rows; ++r) {
+            for (uint32_t i = 0; i < n; ++i) {
+                g[i] += b->j[r][i] * (w * b->r[r]);
+            }
+        }
+        for (uint32_t r = 0; !lm->gonly && r < b->rows; ++r) {
             const double *jr = b->j[r];
             const double wr = w * b->r[r];
             // Upper triangle of H += w j jᵀ, g += w j r (rank-1 update per row).
@@ -653,6 +812,71 @@ static double diag_or_one(const starcal_lm_t *lm, uint32_t i)
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why);
 static void start_scale(starcal_lm_t *lm);
 
+// Squared Mahalanobis length hᵀ (H_data / σ̂² + H_prior) h of a step h (n_params entries,
+// 0 on fixed parameters) in the metric of the covariance finalize reports, with H = hmat
+// and σ̂² = sum w r² / (rows - n_free); -1 when σ̂² is not positive or the value not finite.
+static double step_sigma2(const starcal_lm_t *lm, const double *h)
+{
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    const uint32_t nf = free_index(lm, idx);
+    const double dof = (double)lm->rows - (double)nf - (double)lm->groups * lm->prob.n_local;
+    const double s2 = (dof > 0.0) ? lm->wr2_at_x / dof : 0.0;
+    if (!(s2 > 0.0) || !is_finite(s2)) {
+        return -1.0;
+    }
+    double q = 0.0;
+    for (uint32_t a = 0; a < nf; ++a) {
+        double hh = 0.0;
+        for (uint32_t b = 0; b < nf; ++b) {
+            hh += lm->hmat[idx[a] * n + idx[b]] * h[idx[b]];
+        }
+        const double pi = lm->prior_info[idx[a]];
+        // hᵀ H h split into the data part (scaled by 1/σ̂²) and the prior part.
+        q += h[idx[a]] * ((hh - pi * h[idx[a]]) / s2 + pi * h[idx[a]]);
+    }
+    return is_finite(q) ? q : -1.0;
+}
+
+// 1 when the undamped Gauss–Newton step at x, H h = -g, is shorter than step_sigma_tol
+// standard deviations: hᵀ (H_data / σ̂² + H_prior) h <= tol², with H_data = H - H_prior and
+// σ̂² = sum w r² / (rows - n_free) as in finalize (Newton decrement, Boyd & Vandenberghe
+// 2004 §9.5.1, in the covariance's metric). 0 when the test is off, σ̂² is not positive or
+// H is not positive definite (the other tests then decide).
+static int gn_step_negligible(starcal_lm_t *lm)
+{
+    // The coarse stage only provides the start (and the point of pass 1's scale) of the
+    // full-data passes: LM_COARSE_TOL_FACTOR times looser.
+    const double tol = lm->opt.step_sigma_tol * (lm->coarse_on ? LM_COARSE_TOL_FACTOR : 1.0);
+    const uint32_t n = lm->prob.n_params;
+    uint32_t idx[STARCAL_LM_NMAX];
+    const uint32_t nf = free_index(lm, idx);
+    const double dof = (double)lm->rows - (double)nf - (double)lm->groups * lm->prob.n_local;
+    const double s2 = (dof > 0.0) ? lm->wr2_at_x / dof : 0.0;
+    if (!(tol > 0.0) || !(s2 > 0.0) || !is_finite(s2)) {
+        return 0;
+    }
+    double *a_m = lm->work;
+    double rhs[STARCAL_LM_NMAX];
+    for (uint32_t a = 0; a < nf; ++a) {
+        for (uint32_t b = 0; b < nf; ++b) {
+            a_m[a * nf + b] = lm->hmat[idx[a] * n + idx[b]];
+        }
+        rhs[a] = -lm->gvec[idx[a]];
+    }
+    if (starcal_mat_cholesky(nf, a_m) != STARCAL_OK) {
+        return 0;
+    }
+    double h[STARCAL_LM_NMAX];
+    starcal_mat_chol_solve(nf, a_m, rhs, h);
+    double hf[STARCAL_LM_NMAX] = {0.0};
+    for (uint32_t a = 0; a < nf; ++a) {
+        hf[idx[a]] = h[a];
+    }
+    const double q = step_sigma2(lm, hf);
+    return (q >= 0.0 && q <= tol * tol) ? 1 : 0;
+}
+
 // Compute the next trial step, raising mu while the damped matrix is not positive
 // definite. Ends the pass on a tiny step or on divergence.
 static void next_trial(starcal_lm_t *lm)
@@ -689,8 +913,23 @@ static void next_trial(starcal_lm_t *lm)
             lm->xt[i] = lm->x[i] + lm->hstep[i];
         }
         lm->trial_is_initial = 0;
+        // Re-solves on all blocks (robust passes, the pass after a coarse stage) start
+        // near the minimum, where H changes little between the steps: their trials
+        // accumulate only F and g (quasi-Newton with the pass's H; the gain ratio still
+        // guards each step), and a full sweep at the final x renews H before the pass
+        // ends (finish_pass), so the covariance and the last step test use H at x.
+        // A step that is not at least LM_REUSE_CONTRACTION times shorter than the previous
+        // one while H is stale shows H changing faster than that: build it again.
+        const int shrinking = (hn <= LM_REUSE_CONTRACTION * lm->last_hn) ? 1 : 0;
+        const int contracting = (!lm->h_stale || shrinking) ? 1 : 0;
+        // The coarse stage (from x0) also, once its steps shrink that fast: its last H is
+        // not used after it (the full-data pass builds its own), so no renewing sweep.
+        lm->gonly = (lm->opt.reuse_h && lm->prob.n_local == 0 &&
+                     (((lm->pass > 0 || lm->after_coarse) && contracting) ||
+                      (lm->coarse_on && shrinking))) ? 1u : 0u;
+        lm->last_hn = hn;
         lm->phase = PH_EVAL;
-        lm->next_block = 0;
+        sweep_reset(lm);
         acc_reset(lm);
         return;
     }
@@ -701,7 +940,23 @@ static void take_acc(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     memcpy(lm->x, lm->xt, sizeof(double) * n);
-    memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
+    if (!lm->gonly) {
+        memcpy(lm->hmat, lm->acc_h, sizeof(double) * n * n);
+    }
+    lm->h_stale = lm->gonly;
+    if (!lm->gonly) {
+        lm->h_newton = lm->sweep_newton;
+    }
+    // The sweep's residual histogram is the one a scale sweep at the new x would build
+    // (same blocks, same residuals; its range from the previous x, which after convergence
+    // differs from x's by round-off): keep it for the next pass's scale.
+    lm->xhist_valid = (lm->thist_max > 0.0 && lm->thist_full) ? 1u : 0u;
+    if (lm->xhist_valid) {
+        memcpy(lm->hist, lm->thist, sizeof lm->hist);
+        lm->hist_max = lm->thist_max;
+        lm->hist_count = lm->thist_count;
+        lm->hist_t2r_max = lm->thist_t2r_max;
+    }
     memcpy(lm->gvec, lm->acc_g, sizeof(double) * n);
     lm->cost = lm->acc_cost;
     lm->r2_at_x = lm->acc_r2;
@@ -717,6 +972,21 @@ static void eval_done(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     acc_finish(lm, lm->xt);
+    if (lm->confirm) {
+        // Full sweep at x after gradient-only steps: fresh H (and the same F and g).
+        lm->confirm = 0;
+        if (!is_finite(lm->acc_cost) || lm->acc_rows == 0) {
+            finish_pass(lm, STARCAL_LM_STOP_FAILED);
+            return;
+        }
+        take_acc(lm);
+        if (lm->confirm_why == STARCAL_LM_STOP_STEP && !gn_step_negligible(lm)) {
+            next_trial(lm);
+            return;
+        }
+        finish_pass(lm, lm->confirm_why);
+        return;
+    }
     if (lm->trial_is_initial) {
         if (!is_finite(lm->acc_cost) || lm->acc_rows == 0) {
             take_acc(lm);
@@ -726,7 +996,7 @@ static void eval_done(starcal_lm_t *lm)
         take_acc(lm);
         const int had_j = !lm->first_no_j;
         lm->first_no_j = 0;
-        if (lm->pass == 0 && !lm->pass0_scaled) {
+        if (lm->pass == 0 && !lm->pass0_scaled && !lm->after_coarse) {
             lm->res.initial_cost = lm->cost;
             if (lm->opt.loss != STARCAL_LM_LOSS_NONE && lm->r2_at_x > 0.0) {
                 // Robust scale at x0 before the first solve.
@@ -738,7 +1008,7 @@ static void eval_done(starcal_lm_t *lm)
         if (!had_j) {
             // The first sweep built no normal equations (see first_no_j): build them.
             lm->phase = PH_EVAL;
-            lm->next_block = 0;
+            sweep_reset(lm);
             acc_reset(lm);
             return;
         }
@@ -748,13 +1018,17 @@ static void eval_done(starcal_lm_t *lm)
         // only falls by 1/3 per step and the ill-conditioned directions need ~8 steps to
         // open up again. This changes the path, not the minimum the pass converges to.
         lm->mu = lm->opt.initial_tau;
-        if (lm->pass > 0 && lm->mu_last > 0.0 && lm->mu_last < lm->mu) {
+        if ((lm->pass > 0 || lm->after_coarse) && lm->mu_last > 0.0 && lm->mu_last < lm->mu) {
             lm->mu = lm->mu_last;
         }
         lm->nu = 2.0;
         lm->iter_in_pass = 0;
         if (grad_norm(lm) <= lm->opt.gradient_tol) {
             finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
+            return;
+        }
+        if (gn_step_negligible(lm)) {
+            finish_pass(lm, STARCAL_LM_STOP_STEP);
             return;
         }
         next_trial(lm);
@@ -790,6 +1064,10 @@ static void eval_done(starcal_lm_t *lm)
             finish_pass(lm, STARCAL_LM_STOP_GRADIENT);
             return;
         }
+        if (gn_step_negligible(lm)) {
+            finish_pass(lm, STARCAL_LM_STOP_STEP);
+            return;
+        }
     } else {
         // A trial that does not decrease F: if the predicted decrease is itself at
         // rounding level of F, we are at the minimum. The change |F(x+h) - F(x)| is then
@@ -807,23 +1085,65 @@ static void eval_done(starcal_lm_t *lm)
 }
 
 static void finalize(starcal_lm_t *lm);
+static void reject_done(starcal_lm_t *lm);
+static void scale_done(starcal_lm_t *lm);
 
 static void start_scale(starcal_lm_t *lm)
 {
     lm->rms_component = sqrt(lm->r2_at_x / (double)(lm->rows > 0 ? lm->rows : 1));
+    if (lm->xhist_valid) {
+        // The last evaluation sweep at x (all blocks) built the histogram: no scale sweep.
+        lm->xhist_valid = 0;
+        scale_done(lm);
+        return;
+    }
     lm->hist_max = 10.0 * lm->rms_component;
     memset(lm->hist, 0, sizeof lm->hist);
     lm->hist_count = 0;
+    lm->hist_t2r_max = 0.0;
     lm->phase = PH_SCALE;
-    lm->next_block = 0;
+    sweep_reset(lm);
 }
 
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
+    lm->gonly = 0;
+    lm->sweep_newton = 0;
+    if ((lm->h_stale || lm->h_newton) && why != STARCAL_LM_STOP_FAILED && !lm->coarse_on) {
+        // H is from an earlier point: one full sweep at x first (see eval_done).
+        lm->confirm = 1;
+        lm->confirm_why = why;
+        lm->phase = PH_EVAL;
+        lm->trial_is_initial = 0;
+        sweep_reset(lm);
+        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+        acc_reset(lm);
+        return;
+    }
     lm->res.stop = why;
     lm->mu_last = lm->mu;
     const int robust_on =
         (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (lm->coarse_on && why != STARCAL_LM_STOP_FAILED) {
+        // End of the coarse stage (however it stopped: x is its best point): continue on
+        // all blocks from x, with the robust passes (scale at x, rejection, re-solve) or,
+        // for plain least squares, a re-solve of pass 0.
+        lm->coarse_on = 0;
+        lm->after_coarse = 1;
+        lm->res.coarse_iterations = lm->res.iterations;
+        if (robust_on) {
+            ++lm->pass;
+            start_scale(lm);
+            return;
+        }
+        lm->phase = PH_EVAL;
+        lm->trial_is_initial = 1;
+        sweep_reset(lm);
+        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+        acc_reset(lm);
+        return;
+    }
+    lm->coarse_on = 0;
     if (why == STARCAL_LM_STOP_FAILED || why == STARCAL_LM_STOP_DIVERGED ||
         why == STARCAL_LM_STOP_MAX_ITER || !robust_on ||
         lm->pass >= lm->opt.max_passes || !(lm->r2_at_x > 0.0)) {
@@ -851,9 +1171,15 @@ static void scale_done(starcal_lm_t *lm)
     }
     lm->scale = 1.4826 * med;
     lm->new_rejects = 0;
-    lm->next_block = 0;
-    if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+    sweep_reset(lm);
+    const double lim = lm->opt.reject_sigma * lm->scale;
+    if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0 &&
+        !(lm->hist_t2r_max <= lim * lim)) {
         lm->phase = PH_REJECT;
+    } else if (lm->pass > 0 && lm->opt.reject_sigma > 0.0 && lm->scale > 0.0) {
+        // The scale sweep saw every block's |r_b|²/m_b at x: none is above the rejection
+        // bound, so the rejection sweep (same x, same test) would reject nothing.
+        reject_done(lm);
     } else {
         lm->phase = PH_EVAL;
         lm->trial_is_initial = 1;
@@ -873,7 +1199,7 @@ static void reject_done(starcal_lm_t *lm)
     }
     lm->phase = PH_EVAL;
     lm->trial_is_initial = 1;
-    lm->next_block = 0;
+    sweep_reset(lm);
     memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
     acc_reset(lm);
 }
@@ -975,6 +1301,47 @@ static void finalize(starcal_lm_t *lm)
     lm->phase = PH_DONE;
 }
 
+starcal_status_t starcal_lm_set_coarse(starcal_lm_t *lm, const starcal_lm_range_t *runs,
+                                       uint32_t n)
+{
+    if (lm == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (lm->magic != LM_MAGIC) {
+        return STARCAL_ERR_NOT_INIT;
+    }
+    if (lm->started) {
+        return STARCAL_ERR_STATE;
+    }
+    if (n > 0 && runs == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (n > lm->prob.n_blocks) {
+        return STARCAL_ERR_RANGE;
+    }
+    uint32_t next = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const starcal_lm_range_t *r = &runs[i];
+        if (r->count < 1 || r->first < next || r->first >= lm->prob.n_blocks ||
+            r->count > lm->prob.n_blocks - r->first) {
+            return STARCAL_ERR_RANGE;
+        }
+        next = r->first + r->count;
+    }
+    // The coarse stage ends in a full-data re-solve: with a robust loss that is pass 1,
+    // so it needs max_passes >= 1.
+    const int robust_on =
+        (lm->opt.loss != STARCAL_LM_LOSS_NONE || lm->opt.reject_sigma > 0.0) ? 1 : 0;
+    if (robust_on && lm->opt.max_passes == 0) {
+        n = 0;
+    }
+    lm->coarse = runs;
+    lm->n_coarse = n;
+    lm->coarse_on = (n > 0) ? 1u : 0u;
+    sweep_reset(lm);
+    return STARCAL_OK;
+}
+
 starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void *user,
                                  uint32_t max_blocks)
 {
@@ -990,17 +1357,17 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
     if (lm->phase == PH_DONE) {
         return STARCAL_ERR_STATE;
     }
-    const uint32_t nb = lm->prob.n_blocks;
     uint32_t budget = max_blocks;
+    lm->started = 1;
     // Each loop turn either evaluates one block or completes a phase; phases complete at
     // most a bounded number of times per block budget (each needs a full sweep first).
     for (uint32_t guard = 0; guard < max_blocks + 8u; ++guard) {
         if (lm->phase == PH_DONE) {
             return STARCAL_OK;
         }
-        if (lm->next_block >= nb) {
+        if (sweep_end(lm)) {
             const uint32_t ph = lm->phase;
-            lm->next_block = 0;
+            sweep_reset(lm);
             if (ph == PH_EVAL) {
                 eval_done(lm);
             } else if (ph == PH_SCALE) {
@@ -1023,10 +1390,15 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
         lm->blk.rows = 0;
         lm->blk.group = 0;
         lm->blk.factored = 0;
+        lm->blk.sweep = lm->sweep_id;
         starcal_status_t st = eval(user, b, xe, want_j, &lm->blk);
         starcal_lm_block_t *blk = &lm->blk;
+        lm->blk_cont = 0;
         if (st >= 0 && want_j && blk->factored && blk->rows > 0) {
-            if (!fact_ok(lm, blk)) {
+            // A block that continues the open run needs only the row check (its columns
+            // and nd, nv equal the run's, checked when it opened).
+            lm->blk_cont = (lm->prob.n_local == 0 && chain_continues(lm, blk)) ? 1 : 0;
+            if (lm->blk_cont ? (blk->rows > STARCAL_LM_FACT_ROWS) : !fact_ok(lm, blk)) {
                 st = STARCAL_ERR_RANGE;
             } else if (lm->prob.n_local > 0) {
                 st = starcal_lm_block_densify(blk, lm->prob.n_params);
@@ -1077,18 +1449,16 @@ starcal_status_t starcal_lm_step(starcal_lm_t *lm, starcal_lm_eval_fn eval, void
                 }
             }
             fold_block(lm, blk, want_j);
-        } else if (lm->phase == PH_SCALE) {
-            for (uint32_t r = 0; r < blk->rows; ++r) {
-                const double a = fabs(blk->r[r]);
-                uint32_t k = STARCAL_LM_HIST_BINS;
-                if (a < lm->hist_max) {
-                    k = (uint32_t)(a / lm->hist_max * (double)STARCAL_LM_HIST_BINS);
-                    if (k >= STARCAL_LM_HIST_BINS) {
-                        k = STARCAL_LM_HIST_BINS - 1u;
-                    }
+            if (lm->thist_max > 0.0) {
+                const double t2r = hist_add(lm->thist, &lm->thist_count, lm->thist_max, blk);
+                if (t2r > lm->thist_t2r_max) {
+                    lm->thist_t2r_max = t2r;
                 }
-                ++lm->hist[k];
-                ++lm->hist_count;
+            }
+        } else if (lm->phase == PH_SCALE) {
+            const double t2r = hist_add(lm->hist, &lm->hist_count, lm->hist_max, blk);
+            if (t2r > lm->hist_t2r_max) {
+                lm->hist_t2r_max = t2r;
             }
         } else {
             const double t2 = block_sq(blk);
