@@ -46,6 +46,12 @@ struct Method {
     bool gyro_map; // gyro-noise-aware MAP mode (lib/acfn): its bound column is the plain model's
     std::vector<std::array<double, 7>> est, sig, sig_plain, bound;
     std::vector<double> fig5;
+    // Fig. 5 analysis (refit_matrix): per run the estimate error d = est - truth, the
+    // linear prediction sqrt(d'Md/N) of fig5, and the bound's E[r^2] = tr(M S)/N and
+    // E[rms] for d ~ N(0, S), S the intrinsics block of F^-1.
+    std::vector<std::array<double, 7>> err;
+    std::vector<int> run_of;
+    std::vector<double> fig5_lin, bound_e2, bound_rms;
     int failed = 0, not_accepted = 0;
 };
 
@@ -99,6 +105,93 @@ double refit_rms_noise_free(const starcal_camera_t &cam)
     return n > 0 ? std::sqrt(ss / (double)n) : 0.0;
 }
 
+// Fig. 5 quantity, linearised: with G_k (2n x 7) the star images' pixel Jacobian w.r.t.
+// the intrinsics and A_k (2n x 3) the attitude Jacobian of frame k (same rows, same frames
+// and star images as refit_rms_noise_free), a small intrinsics error d leaves after the
+// per-frame least-squares attitude refit the residual (I - P_k) G_k d with
+// P_k = A_k (A_k'A_k)^-1 A_k' (Gauss–Newton projection), so refit_rms_noise_free^2 =
+// d' M d / N with M = sum_k G_k'(I - P_k) G_k and N the number of star images (the RMS
+// there is of the 2-D residual norm per star image, i.e. sqrt(2) x the per-coordinate
+// RMS). For d ~ N(b, S): E[fig5^2] = (tr(M S) + b'Mb) / N.
+struct RefitMatrix {
+    Eigen::Matrix<double, 7, 7> m = Eigen::Matrix<double, 7, 7>::Zero();
+    long n = 0;
+};
+
+RefitMatrix refit_matrix(const starcal_camera_t &cam)
+{
+    RefitMatrix out;
+    for (uint32_t k = 0; k < g_sim.n_frames; ++k) {
+        const starcal_calib_frame_t &fr = g_sim.frames[k];
+        if (fr.n_obs < 3) {
+            continue;
+        }
+        Eigen::Quaterniond q(g_sim.q_si_true[k][0], g_sim.q_si_true[k][1], g_sim.q_si_true[k][2],
+                             g_sim.q_si_true[k][3]);
+        const Eigen::Matrix3d r = q.toRotationMatrix();
+        Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+        Eigen::Matrix<double, 3, 7> atg = Eigen::Matrix<double, 3, 7>::Zero();
+        Eigen::Matrix<double, 7, 7> gtg = Eigen::Matrix<double, 7, 7>::Zero();
+        for (uint32_t i = fr.first_obs; i < fr.first_obs + fr.n_obs; ++i) {
+            Eigen::Vector3d u(g_sim.u_i[g_sim.obs[i].star]);
+            Eigen::Vector3d s = r * u;
+            double uv[2], jp[2][7], js[2][3];
+            if (starcal_camera_project(&cam, s.data(), uv, jp, js) != STARCAL_OK) {
+                continue;
+            }
+            Eigen::Matrix<double, 2, 3> jsm;
+            jsm << js[0][0], js[0][1], js[0][2], js[1][0], js[1][1], js[1][2];
+            Eigen::Matrix3d sk;
+            sk << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
+            const Eigen::Matrix<double, 2, 3> a = -jsm * sk;
+            Eigen::Matrix<double, 2, 7> g;
+            for (int c = 0; c < 7; ++c) {
+                g(0, c) = jp[0][c];
+                g(1, c) = jp[1][c];
+            }
+            ata += a.transpose() * a;
+            atg += a.transpose() * g;
+            gtg += g.transpose() * g;
+            ++out.n;
+        }
+        out.m += gtg - atg.transpose() * ata.ldlt().solve(atg);
+    }
+    return out;
+}
+
+// Mean over draws d ~ N(b, S) of sqrt(d' M d / n): the expected mean of the per-run RMS
+// (below sqrt(E[r^2]) by Jensen). S is factored in its correlation form (the intrinsics
+// differ by 10 orders of magnitude in scale); negative eigenvalues are clamped to 0.
+double sampled_mean_rms(const Eigen::Matrix<double, 7, 7> &m, double n,
+                        const Eigen::Matrix<double, 7, 1> &b, const Eigen::Matrix<double, 7, 7> &cov,
+                        int draws, sim_rng_t *rng)
+{
+    Eigen::Matrix<double, 7, 1> sd;
+    for (int i = 0; i < 7; ++i) {
+        sd(i) = std::sqrt(cov(i, i) > 0 ? cov(i, i) : 0.0);
+    }
+    Eigen::Matrix<double, 7, 7> c = cov;
+    for (int i = 0; i < 7; ++i)
+        for (int j = 0; j < 7; ++j)
+            c(i, j) = (sd(i) > 0 && sd(j) > 0) ? cov(i, j) / (sd(i) * sd(j)) : 0.0;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> es(c);
+    Eigen::Matrix<double, 7, 1> ev = es.eigenvalues();
+    for (int i = 0; i < 7; ++i) {
+        ev(i) = ev(i) > 0 ? std::sqrt(ev(i)) : 0.0;
+    }
+    const Eigen::Matrix<double, 7, 7> l = sd.asDiagonal() * es.eigenvectors() * ev.asDiagonal();
+    double acc = 0.0;
+    for (int t = 0; t < draws; ++t) {
+        Eigen::Matrix<double, 7, 1> z;
+        for (int i = 0; i < 7; ++i) {
+            z(i) = sim_gauss(rng);
+        }
+        const Eigen::Matrix<double, 7, 1> d = b + l * z;
+        acc += std::sqrt((d.transpose() * m * d)(0, 0) / n);
+    }
+    return acc / (double)draws;
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -130,6 +223,10 @@ int main(int argc, char **argv)
         }
         ms = keep;
     }
+    std::vector<Eigen::Matrix<double, 7, 7>> ref_m;
+    std::vector<double> ref_n;
+    sim_rng_t draw_rng = {0xF165u + seed0};
+    const int k_draws = 400;
     for (int run = 0; run < runs; ++run) {
         sim_paper_opts_t o;
         sim_paper_defaults(&o);
@@ -141,6 +238,11 @@ int main(int argc, char **argv)
             o.bias_rad_s[i] = bias_sig * sim_gauss(&br);
         }
         sim_paper(&g_sim, &o);
+        const RefitMatrix rm = refit_matrix(g_sim.cam_true);
+        ref_m.push_back(rm.m);
+        ref_n.push_back((double)rm.n);
+        double truth[7];
+        starcal_camera_params_to_array(&g_sim.cam_true.p, truth);
         // Prior mean: the truth rotated by N(0, 10") per axis (in S).
         double pe[3] = {prior_sig * sim_gauss(&br), prior_sig * sim_gauss(&br), prior_sig * sim_gauss(&br)};
         double qe[4], q_prior[4];
@@ -208,6 +310,23 @@ int main(int argc, char **argv)
             m.sig_plain.push_back(sp);
             m.bound.push_back(bd);
             m.fig5.push_back(refit_rms_noise_free(res.camera));
+            double est[7];
+            starcal_camera_params_to_array(&res.camera.p, est);
+            std::array<double, 7> er{};
+            Eigen::Matrix<double, 7, 1> dv;
+            for (int i = 0; i < 7; ++i) {
+                er[i] = est[i] - truth[i];
+                dv(i) = er[i];
+            }
+            m.err.push_back(er);
+            m.run_of.push_back(run);
+            m.fig5_lin.push_back(std::sqrt((dv.transpose() * rm.m * dv)(0, 0) / (double)rm.n));
+            if (noise > 0) {
+                const Eigen::Matrix<double, 7, 7> sb = hi.topLeftCorner(7, 7);
+                m.bound_e2.push_back((rm.m * sb).trace() / (double)rm.n);
+                m.bound_rms.push_back(sampled_mean_rms(rm.m, (double)rm.n, Eigen::Matrix<double, 7, 1>::Zero(),
+                                                       sb, k_draws, &draw_rng));
+            }
         }
     }
     const int pi = (noise > 0.15) ? 1 : 0;
@@ -215,7 +334,14 @@ int main(int argc, char **argv)
                 runs, (unsigned long long)seed0);
     std::printf("Sampling error of a std over N runs: 1/sqrt(2(N-1)) = %.1f %%.\n\n",
                 100.0 / std::sqrt(2.0 * (runs - 1 > 0 ? runs - 1 : 1)));
-    const Method &ba = ms[4];
+    const Method *bap = nullptr;
+    for (const Method &m : ms) {
+        if (m.method == STARCAL_CALIB_BA) {
+            bap = &m;
+        }
+    }
+    const Method empty_ba = {"", STARCAL_CALIB_BA, STARCAL_CALIB_MOUNT_FIXED, false, false, {}, {}, {}, {}, {}};
+    const Method &ba = bap != nullptr ? *bap : empty_ba;
     for (const Method &m : ms) {
         const size_t n = m.est.size();
         std::printf("### %s (%zu converged, %d failed, %d not accepted by the gates)\n\n", m.name.c_str(), n,
@@ -265,6 +391,56 @@ int main(int argc, char **argv)
         }
         std::printf("\nPer-frame refit RMS on noise-free positions (paper Fig. 5 quantity): %.4g px (mean over runs)\n\n",
                     f5 / (double)(m.fig5.empty() ? 1 : m.fig5.size()));
+        if (n == 0) {
+            continue;
+        }
+        // Validation of the linearised formula: (a) per run, sqrt(d'Md/N) with d this run's
+        // estimate error; (b) from the MC's empirical mean b and covariance S of d alone.
+        double f5sq = 0, lin = 0, lin_maxrel = 0;
+        Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Zero();
+        Eigen::Matrix<double, 7, 7> mbar = Eigen::Matrix<double, 7, 7>::Zero();
+        for (size_t r = 0; r < n; ++r) {
+            f5sq += m.fig5[r] * m.fig5[r];
+            lin += m.fig5_lin[r];
+            const double rel = std::fabs(m.fig5_lin[r] - m.fig5[r]) / (m.fig5[r] > 0 ? m.fig5[r] : 1.0);
+            lin_maxrel = rel > lin_maxrel ? rel : lin_maxrel;
+            for (int i = 0; i < 7; ++i) {
+                b(i) += m.err[r][i] / (double)n;
+            }
+            mbar += ref_m[(size_t)m.run_of[r]] / ref_n[(size_t)m.run_of[r]] / (double)n;
+        }
+        Eigen::Matrix<double, 7, 7> cov = Eigen::Matrix<double, 7, 7>::Zero();
+        for (size_t r = 0; r < n; ++r) {
+            Eigen::Matrix<double, 7, 1> dv;
+            for (int i = 0; i < 7; ++i) {
+                dv(i) = m.err[r][i] - b(i);
+            }
+            cov += dv * dv.transpose() / (double)(n > 1 ? n - 1 : 1);
+        }
+        double f5var = 0;
+        for (size_t r = 0; r < n; ++r) {
+            const double dv = m.fig5[r] - f5 / (double)n;
+            f5var += dv * dv / (double)(n > 1 ? n - 1 : 1);
+        }
+        const double emp_e2 = (mbar * cov).trace() + (b.transpose() * mbar * b)(0, 0);
+        sim_rng_t vr = {0xC0FFEEu + seed0};
+        const double emp_rms = sampled_mean_rms(mbar, 1.0, b, cov, 20000, &vr);
+        const double emp_rms0 = sampled_mean_rms(mbar, 1.0, Eigen::Matrix<double, 7, 1>::Zero(), cov, 20000, &vr);
+        std::printf("Fig. 5 validation: measured mean %.4g +- %.2g px (standard error), sqrt(mean fig5^2) %.4g px; linear prediction per run "
+                    "sqrt(d'Md/N) mean %.4g px (max per-run rel. diff %.2g); from the MC's mean and covariance "
+                    "of d: sqrt(E[r^2]) %.4g px, E[rms] %.4g px (bias removed: %.4g px)\n\n",
+                    f5 / (double)n, std::sqrt(f5var / (double)n), std::sqrt(f5sq / (double)n), lin / (double)n, lin_maxrel, std::sqrt(emp_e2), emp_rms, emp_rms0);
+        if (!m.bound_e2.empty()) {
+            double be2 = 0, brms = 0;
+            for (size_t r = 0; r < m.bound_e2.size(); ++r) {
+                be2 += m.bound_e2[r];
+                brms += m.bound_rms[r];
+            }
+            std::printf("Fig. 5 quantity implied by the bound (d ~ N(0, F^-1 intrinsics block)%s): "
+                        "%.4g px (E[rms] over runs), sqrt(E[r^2]) %.4g px\n\n",
+                        m.gyro_map ? ", plain model's F" : "", brms / (double)m.bound_rms.size(),
+                        std::sqrt(be2 / (double)m.bound_e2.size()));
+        }
     }
     return 0;
 }
