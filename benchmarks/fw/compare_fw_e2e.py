@@ -19,19 +19,27 @@ import argparse
 import struct
 import subprocess
 import sys
+import tempfile
 
 def run(cmd, timeout, what):
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
-    except FileNotFoundError:
-        sys.exit(f"fw_e2e: {what} {cmd[0]} not found: build the host-release preset first "
-                 "(fw_e2e_host) or configure with -DSTARCAL_FW_E2E_HOST_EXE=<path>")
-    except subprocess.TimeoutExpired:
-        sys.exit(f"fw_e2e: {what} did not finish in {timeout} s")
+    # Temporary files, not pipes: QEMU's semihosting console drops output that a lagging
+    # pipe reader cannot take at once (tests/golden/compare_golden.py has the measurement).
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        try:
+            p = subprocess.run(cmd, stdout=out, stderr=err, timeout=timeout, check=False)
+        except FileNotFoundError:
+            sys.exit(f"fw_e2e: {what} {cmd[0]} not found: build the host-release preset "
+                     "first (fw_e2e_host) or configure with -DSTARCAL_FW_E2E_HOST_EXE=<path>")
+        except subprocess.TimeoutExpired:
+            sys.exit(f"fw_e2e: {what} did not finish in {timeout} s")
+        out.seek(0)
+        err.seek(0)
+        stdout = out.read().decode("utf-8", errors="replace")
+        stderr = err.read().decode("utf-8", errors="replace")
     if p.returncode != 0:
-        sys.stdout.write(p.stdout[-3000:] + p.stderr[-2000:])
+        sys.stdout.write(stdout[-3000:] + stderr[-2000:])
         sys.exit(f"fw_e2e: {what} exited with {p.returncode}")
-    return p.stdout
+    return stdout
 
 
 def block(text, what):

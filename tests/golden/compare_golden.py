@@ -25,6 +25,7 @@ import argparse
 import struct
 import subprocess
 import sys
+import tempfile
 
 RUN_TIMEOUT_S = 100
 MAX_REPORTED = 25
@@ -94,15 +95,23 @@ def main():
     ap.add_argument("command", nargs="+")
     args = ap.parse_args()
 
-    try:
-        proc = subprocess.run(args.command, capture_output=True, text=True,
-                              timeout=RUN_TIMEOUT_S, check=False)
-    except subprocess.TimeoutExpired:
-        sys.exit(f"golden: {args.command[-1]} did not finish in {RUN_TIMEOUT_S} s")
+    # The output goes to temporary files, not pipes: QEMU's semihosting console drops what
+    # it cannot write at once, so a pipe whose reader lags (a loaded host) loses lines
+    # (measured: 1501 of 8385 lines through a pipe read 3 s late, all of them into a file).
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        try:
+            proc = subprocess.run(args.command, stdout=out, stderr=err,
+                                  timeout=RUN_TIMEOUT_S, check=False)
+        except subprocess.TimeoutExpired:
+            sys.exit(f"golden: {args.command[-1]} did not finish in {RUN_TIMEOUT_S} s")
+        out.seek(0)
+        err.seek(0)
+        stdout = out.read().decode("ascii", errors="replace")
+        stderr = err.read().decode("ascii", errors="replace")
     if proc.returncode != 0:
-        sys.stderr.write(proc.stdout[-2000:] + proc.stderr[-2000:])
+        sys.stderr.write(stdout[-2000:] + stderr[-2000:])
         sys.exit(f"golden: {' '.join(args.command)} exited with {proc.returncode}")
-    got = extract(proc.stdout, "the program output")
+    got = extract(stdout, "the program output")
 
     if args.write:
         with open(args.write, "w", encoding="ascii") as f:
