@@ -87,6 +87,25 @@ STARCAL_WUR starcal_status_t starcal_camera_project(const starcal_camera_t *cam,
                                                    double d_uv_d_s[2][3]);
 
 /**
+ * @brief starcal_camera_project with both Jacobians multiplied by w (e.g. a whitening
+ *        1/σ [1/px]): each entry is rounded exactly as multiplying the unscaled entry by w
+ *        afterwards, without the extra pass over the stored values.
+ * @param cam initialised camera.
+ * @param s_s direction in S (any length > 0), s_s[2] > 0.
+ * @param w scale of the Jacobians, finite and > 0; uv_px is not scaled.
+ * @param uv_px output (u, v) [px].
+ * @param d_uv_d_params NULL or output: w d(u,v)/d(cx, cy, f, q1, q2, p1, p2), [2][7].
+ * @param d_uv_d_s NULL or output: w d(u,v)/d(sx, sy, sz), [2][3].
+ * @return STARCAL_OK; STARCAL_ERR_CAMERA_BEHIND if s_z <= 0 or not finite (outputs
+ *         untouched); STARCAL_ERR_NULL; STARCAL_ERR_RANGE if w is not finite and > 0.
+ */
+STARCAL_WUR starcal_status_t starcal_camera_project_scaled(const starcal_camera_t *cam,
+                                                           const double s_s[3], double w,
+                                                           double uv_px[2],
+                                                           double d_uv_d_params[2][7],
+                                                           double d_uv_d_s[2][3]);
+
+/**
  * @brief Pixel to unit direction in S: inverts the distortion by Newton iteration to
  * better than 1e-9 px (at most 30 iterations) and returns normalize(xb, yb, f).
  * @return STARCAL_OK; STARCAL_ERR_NONFINITE; STARCAL_ERR_NULL;

@@ -371,20 +371,14 @@ static int obs_residual(const starcal_calib_t *c, const starcal_camera_t *cam,
                         double jp[2][7], double jsw[2][3])
 {
     double uv[2];
-    if (starcal_camera_project(cam, s, uv, jp, jsw) != STARCAL_OK) {
+    // The Jacobians come whitened from the projection (same rounding as scaling them
+    // afterwards; centroid_sigma_px > 0 is checked by init).
+    const double isig = 1.0 / c->cfg.centroid_sigma_px;
+    if (starcal_camera_project_scaled(cam, s, isig, uv, jp, jsw) != STARCAL_OK) {
         return 1;
     }
-    const double isig = 1.0 / c->cfg.centroid_sigma_px;
     r[0] = (uv[0] - (double)o->u_px) * isig;
     r[1] = (uv[1] - (double)o->v_px) * isig;
-    for (int a = 0; a < 2; ++a) {
-        for (int q = 0; jp != NULL && q < 7; ++q) {
-            jp[a][q] *= isig;
-        }
-        for (int q = 0; jsw != NULL && q < 3; ++q) {
-            jsw[a][q] *= isig;
-        }
-    }
     return 0;
 }
 
@@ -549,7 +543,9 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     *ch = cp;
     double s[3];
     mulv3(CM3(cp->ck), u, s);
-    double jsw[2][3] = {{0.0}}; // written by obs_residual when jv is wanted
+    // Written by obs_residual when jv is wanted and read only then (no zero fill: on the
+    // M7 it was a 48-byte memset call per star image).
+    double jsw[2][3];
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
     }

@@ -92,9 +92,13 @@ static void distort(const starcal_camera_params_t *p, double xb, double yb, doub
     }
 }
 
-starcal_status_t starcal_camera_project(const starcal_camera_t *cam, const double s_s[3],
-                                        double uv_px[2], double d_uv_d_params[2][7],
-                                        double d_uv_d_s[2][3])
+// The projection (CONVENTIONS §3: pinhole, then the Brown–Conrady terms q1, q2, p1, p2)
+// with both Jacobians multiplied by w after their last factor, so (x * iu) * w is rounded
+// exactly as a caller's later scaling of the stored value. With w = 1.0 the compiler drops
+// the multiplications (x * 1.0 == x in IEEE 754), so starcal_camera_project is unchanged.
+static inline starcal_status_t project_w(const starcal_camera_t *cam, const double s_s[3],
+                                         double w, double uv_px[2],
+                                         double d_uv_d_params[2][7], double d_uv_d_s[2][3])
 {
     if (cam == NULL || s_s == NULL || uv_px == NULL) {
         return STARCAL_ERR_NULL;
@@ -120,20 +124,20 @@ starcal_status_t starcal_camera_project(const starcal_camera_t *cam, const doubl
         // d(xb, yb)/df = (xb, yb)/f.
         const double dxdf = (jd[0][0] * xb + jd[0][1] * yb) / p->f_mm;
         const double dydf = (jd[1][0] * xb + jd[1][1] * yb) / p->f_mm;
-        d_uv_d_params[0][0] = 1.0;
-        d_uv_d_params[0][1] = 0.0;
-        d_uv_d_params[0][2] = dxdf * iu;
-        d_uv_d_params[0][3] = xb * r2 * iu;
-        d_uv_d_params[0][4] = xb * r2 * r2 * iu;
-        d_uv_d_params[0][5] = (r2 + 2.0 * xb * xb) * iu;
-        d_uv_d_params[0][6] = 2.0 * xb * yb * iu;
-        d_uv_d_params[1][0] = 0.0;
-        d_uv_d_params[1][1] = 1.0;
-        d_uv_d_params[1][2] = dydf * iv;
-        d_uv_d_params[1][3] = yb * r2 * iv;
-        d_uv_d_params[1][4] = yb * r2 * r2 * iv;
-        d_uv_d_params[1][5] = 2.0 * xb * yb * iv;
-        d_uv_d_params[1][6] = (r2 + 2.0 * yb * yb) * iv;
+        d_uv_d_params[0][0] = 1.0 * w;
+        d_uv_d_params[0][1] = 0.0 * w;
+        d_uv_d_params[0][2] = dxdf * iu * w;
+        d_uv_d_params[0][3] = xb * r2 * iu * w;
+        d_uv_d_params[0][4] = xb * r2 * r2 * iu * w;
+        d_uv_d_params[0][5] = (r2 + 2.0 * xb * xb) * iu * w;
+        d_uv_d_params[0][6] = 2.0 * xb * yb * iu * w;
+        d_uv_d_params[1][0] = 0.0 * w;
+        d_uv_d_params[1][1] = 1.0 * w;
+        d_uv_d_params[1][2] = dydf * iv * w;
+        d_uv_d_params[1][3] = yb * r2 * iv * w;
+        d_uv_d_params[1][4] = yb * r2 * r2 * iv * w;
+        d_uv_d_params[1][5] = 2.0 * xb * yb * iv * w;
+        d_uv_d_params[1][6] = (r2 + 2.0 * yb * yb) * iv * w;
     }
     if (d_uv_d_s != NULL) {
         // d(xb)/d(s) = f (1/sz, 0, -sx/sz^2); d(yb)/d(s) = f (0, 1/sz, -sy/sz^2).
@@ -141,11 +145,32 @@ starcal_status_t starcal_camera_project(const starcal_camera_t *cam, const doubl
         const double dxb[3] = {fz, 0.0, -xb * inv_z};
         const double dyb[3] = {0.0, fz, -yb * inv_z};
         for (int k = 0; k < 3; ++k) {
-            d_uv_d_s[0][k] = (jd[0][0] * dxb[k] + jd[0][1] * dyb[k]) * iu;
-            d_uv_d_s[1][k] = (jd[1][0] * dxb[k] + jd[1][1] * dyb[k]) * iv;
+            d_uv_d_s[0][k] = (jd[0][0] * dxb[k] + jd[0][1] * dyb[k]) * iu * w;
+            d_uv_d_s[1][k] = (jd[1][0] * dxb[k] + jd[1][1] * dyb[k]) * iv * w;
         }
     }
     return STARCAL_OK;
+}
+
+starcal_status_t starcal_camera_project(const starcal_camera_t *cam, const double s_s[3],
+                                        double uv_px[2], double d_uv_d_params[2][7],
+                                        double d_uv_d_s[2][3])
+{
+    return project_w(cam, s_s, 1.0, uv_px, d_uv_d_params, d_uv_d_s);
+}
+
+starcal_status_t starcal_camera_project_scaled(const starcal_camera_t *cam,
+                                               const double s_s[3], double w,
+                                               double uv_px[2], double d_uv_d_params[2][7],
+                                               double d_uv_d_s[2][3])
+{
+    if (cam == NULL || s_s == NULL || uv_px == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    if (!(w > 0.0) || !isfinite(w)) {
+        return STARCAL_ERR_RANGE;
+    }
+    return project_w(cam, s_s, w, uv_px, d_uv_d_params, d_uv_d_s);
 }
 
 starcal_status_t starcal_camera_unproject(const starcal_camera_t *cam, double u_px,

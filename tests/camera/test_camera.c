@@ -177,6 +177,47 @@ static void test_inverse_round_trip_whole_detector(void **state)
     assert_true(dmax > 1.0 && dmax < 10.0);
 }
 
+// The scaled projection equals the unscaled one with each Jacobian entry multiplied by w
+// afterwards, to the bit (the calibration's whitening relies on it), and checks w.
+static void test_project_scaled_bit_identical(void **state)
+{
+    (void)state;
+    const starcal_camera_t cam = table1_camera();
+    const double w = 1.0 / 0.1; // a whitening 1/σ, not a power of two
+    const double dirs[3][3] = {{0.1, -0.05, 1.0}, {-0.17, 0.13, 0.98}, {0.0, 0.0, 2.0}};
+    for (int n = 0; n < 3; ++n) {
+        double uv[2];
+        double jp[2][7];
+        double js[2][3];
+        double uvw[2];
+        double jpw[2][7];
+        double jsw[2][3];
+        assert_int_equal(starcal_camera_project(&cam, dirs[n], uv, jp, js), STARCAL_OK);
+        assert_int_equal(starcal_camera_project_scaled(&cam, dirs[n], w, uvw, jpw, jsw),
+                         STARCAL_OK);
+        for (int a = 0; a < 2; ++a) {
+            SC_ASSERT_NEAR(uvw[a], uv[a], 0.0);
+            for (int q = 0; q < 7; ++q) {
+                SC_ASSERT_NEAR(jpw[a][q], jp[a][q] * w, 0.0);
+            }
+            for (int q = 0; q < 3; ++q) {
+                SC_ASSERT_NEAR(jsw[a][q], js[a][q] * w, 0.0);
+            }
+        }
+    }
+    double uv[2] = {-7.0, -7.0};
+    const double back[3] = {0.0, 0.0, -1.0};
+    assert_int_equal(starcal_camera_project_scaled(&cam, back, w, uv, NULL, NULL),
+                     STARCAL_ERR_CAMERA_BEHIND);
+    SC_ASSERT_NEAR(uv[0], -7.0, 0.0); // untouched
+    assert_int_equal(starcal_camera_project_scaled(&cam, dirs[0], 0.0, uv, NULL, NULL),
+                     STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_camera_project_scaled(&cam, dirs[0], INFINITY, uv, NULL, NULL),
+                     STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_camera_project_scaled(NULL, dirs[0], w, uv, NULL, NULL),
+                     STARCAL_ERR_NULL);
+}
+
 static void test_offset_conversions(void **state)
 {
     (void)state;
@@ -201,6 +242,7 @@ int main(void)
         cmocka_unit_test(test_init_validates),
         cmocka_unit_test(test_jacobians_central_differences),
         cmocka_unit_test(test_inverse_round_trip_whole_detector),
+        cmocka_unit_test(test_project_scaled_bit_identical),
         cmocka_unit_test(test_offset_conversions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
