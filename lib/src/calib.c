@@ -428,6 +428,7 @@ typedef struct {
 } fcache_t;
 
 _Static_assert(sizeof(prep_t) <= sizeof(((starcal_calib_t *)0)->prep_store), "prep_store too small");
+_Static_assert(STARCAL_LM_FACT_CHAIN == 3, "acfcm_block writes jv[2][3] into starcal_lm_block_t.jv");
 _Static_assert(sizeof(fcache_t) <= sizeof(((starcal_calib_t *)0)->fcache_store), "fcache too small");
 
 // The chain of frame f->k (segment seg) at shutter time offset tau [s] (see chain_t).
@@ -927,10 +928,10 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
 {
     chain_t local;
     const chain_t *ch = NULL;
-    double r[2];
     double jp[2][7];
-    double jv[2][3];
-    const starcal_status_t st = acfcm_star(c, p, c->prep_gen, fc, b, r, jp, jv, &local, &ch);
+    // r and jv are written in place (out->rows stays 0 unless the block is usable).
+    const starcal_status_t st =
+        acfcm_star(c, p, c->prep_gen, fc, b, out->r, jp, out->jv, &local, &ch);
     if (st != STARCAL_OK) {
         return (st < 0) ? st : STARCAL_OK;
     }
@@ -962,19 +963,18 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
     out->chain_m = c->chain_m;
     // The free intrinsics (slot and LM column of each, listed by build_problem).
     const uint32_t nd = c->n_jd;
+    const uint8_t *slot = c->jd_slot;
+    const uint32_t *col = c->jd_lm;
+    uint32_t *ocol = out->jd_col;
+    double *d0 = out->jd[0];
+    double *d1 = out->jd[1];
     for (uint32_t a = 0; a < nd; ++a) {
-        const uint32_t q = c->jd_slot[a];
-        out->jd_col[a] = c->jd_lm[a];
-        out->jd[0][a] = jp[0][q];
-        out->jd[1][a] = jp[1][q];
+        const uint32_t q = slot[a];
+        ocol[a] = col[a];
+        d0[a] = jp[0][q];
+        d1[a] = jp[1][q];
     }
     out->nd = nd;
-    for (int a = 0; a < 2; ++a) {
-        out->r[a] = r[a];
-        for (int v = 0; v < 3; ++v) {
-            out->jv[a][v] = jv[a][v];
-        }
-    }
     return fc->per_frame ? STARCAL_OK : starcal_lm_block_densify(out, c->n_lm);
 }
 
@@ -1628,16 +1628,18 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
             double jv[2][3];
             st = acfcm_star(c, p, 1u, &fcl, i, r, gyro ? jp : NULL, jv, &local, &ch);
             if (st == STARCAL_OK) {
-                for (int a = 0; a < 2; ++a) {
+                // Each sum takes row 0's term, then row 1's (both rows per entry in one
+                // load/store); S_vv is symmetric: its upper triangle, mirrored below.
+                for (int q = 0; gyro && q < 7; ++q) {
                     for (int e = 0; e < 3; ++e) {
-                        for (int q = 0; gyro && q < 7; ++q) {
-                            s_pv[q][e] += jp[a][q] * jv[a][e];
-                        }
-                        for (int f = 0; f < 3; ++f) {
-                            s_vv[e][f] += jv[a][e] * jv[a][f];
-                        }
-                        s_vr[e] += jv[a][e] * r[a];
+                        s_pv[q][e] = s_pv[q][e] + jp[0][q] * jv[0][e] + jp[1][q] * jv[1][e];
                     }
+                }
+                for (int e = 0; e < 3; ++e) {
+                    for (int f = e; f < 3; ++f) {
+                        s_vv[e][f] = s_vv[e][f] + jv[0][e] * jv[0][f] + jv[1][e] * jv[1][f];
+                    }
+                    s_vr[e] = s_vr[e] + jv[0][e] * r[0] + jv[1][e] * r[1];
                 }
                 s_rr += r[0] * r[0] + r[1] * r[1];
             }
@@ -1670,6 +1672,11 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     }
     if (used > 0 || m == STARCAL_CALIB_IAICM) {
         c->post[POST_FRAMES] += 1.0;
+    }
+    for (int e = 0; e < 3; ++e) {
+        for (int f = 0; f < e; ++f) {
+            s_vv[e][f] = s_vv[f][e];
+        }
     }
     const int fused_ok = (fused && used > 0 && fcl.gen == 1u && fcl.k == k && fcl.per_frame) ? 1 : 0;
     if (fused_ok && gyro) {
