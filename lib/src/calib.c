@@ -264,20 +264,18 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
                 worst2 = e2;
                 worst = i;
             }
-            double sk[3][3];
-            starcal_m3_skew(s, sk);
+            // jr = -js [s x] (the zero entries of [s x] left out), then g += jrᵀ res and the
+            // upper triangle of h += jrᵀ jr, row 0's term before row 1's in each entry.
             double jr[2][3];
             for (int a = 0; a < 2; ++a) {
-                for (int b = 0; b < 3; ++b) {
-                    jr[a][b] = -(js[a][0] * sk[0][b] + js[a][1] * sk[1][b] + js[a][2] * sk[2][b]);
-                }
+                jr[a][0] = -(js[a][1] * s[2] + js[a][2] * (-s[1]));
+                jr[a][1] = -(js[a][0] * (-s[2]) + js[a][2] * s[0]);
+                jr[a][2] = -(js[a][0] * s[1] + js[a][1] * (-s[0]));
             }
-            for (int a = 0; a < 2; ++a) {
-                for (int b = 0; b < 3; ++b) {
-                    g[b] += jr[a][b] * res[a];
-                    for (int d = 0; d < 3; ++d) {
-                        h[b * 3 + d] += jr[a][b] * jr[a][d];
-                    }
+            for (int b = 0; b < 3; ++b) {
+                g[b] = g[b] + jr[0][b] * res[0] + jr[1][b] * res[1];
+                for (int d = b; d < 3; ++d) {
+                    h[b * 3 + d] = h[b * 3 + d] + jr[0][b] * jr[0][d] + jr[1][b] * jr[1][d];
                 }
             }
             sum2 += e2;
@@ -287,6 +285,9 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             out->worst_px = (worst2 >= 1e300) ? 1e300 : sqrt(fmax(worst2, 0.0));
             out->worst = worst;
         }
+        h[3] = h[1];
+        h[6] = h[2];
+        h[7] = h[5];
         if (used < 2) {
             return;
         }
