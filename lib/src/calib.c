@@ -264,20 +264,18 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
                 worst2 = e2;
                 worst = i;
             }
-            double sk[3][3];
-            starcal_m3_skew(s, sk);
+            // jr = -js [s x] (the zero entries of [s x] left out), then g += jrᵀ res and the
+            // upper triangle of h += jrᵀ jr, row 0's term before row 1's in each entry.
             double jr[2][3];
             for (int a = 0; a < 2; ++a) {
-                for (int b = 0; b < 3; ++b) {
-                    jr[a][b] = -(js[a][0] * sk[0][b] + js[a][1] * sk[1][b] + js[a][2] * sk[2][b]);
-                }
+                jr[a][0] = -(js[a][1] * s[2] + js[a][2] * (-s[1]));
+                jr[a][1] = -(js[a][0] * (-s[2]) + js[a][2] * s[0]);
+                jr[a][2] = -(js[a][0] * s[1] + js[a][1] * (-s[0]));
             }
-            for (int a = 0; a < 2; ++a) {
-                for (int b = 0; b < 3; ++b) {
-                    g[b] += jr[a][b] * res[a];
-                    for (int d = 0; d < 3; ++d) {
-                        h[b * 3 + d] += jr[a][b] * jr[a][d];
-                    }
+            for (int b = 0; b < 3; ++b) {
+                g[b] = g[b] + jr[0][b] * res[0] + jr[1][b] * res[1];
+                for (int d = b; d < 3; ++d) {
+                    h[b * 3 + d] = h[b * 3 + d] + jr[0][b] * jr[0][d] + jr[1][b] * jr[1][d];
                 }
             }
             sum2 += e2;
@@ -287,6 +285,9 @@ static void refit_frame(const starcal_calib_t *c, const starcal_camera_t *cam, u
             out->worst_px = (worst2 >= 1e300) ? 1e300 : sqrt(fmax(worst2, 0.0));
             out->worst = worst;
         }
+        h[3] = h[1];
+        h[6] = h[2];
+        h[7] = h[5];
         if (used < 2) {
             return;
         }
@@ -371,20 +372,14 @@ static int obs_residual(const starcal_calib_t *c, const starcal_camera_t *cam,
                         double jp[2][7], double jsw[2][3])
 {
     double uv[2];
-    if (starcal_camera_project(cam, s, uv, jp, jsw) != STARCAL_OK) {
+    // The Jacobians come whitened from the projection (same rounding as scaling them
+    // afterwards; centroid_sigma_px > 0 is checked by init).
+    const double isig = 1.0 / c->cfg.centroid_sigma_px;
+    if (starcal_camera_project_scaled(cam, s, isig, uv, jp, jsw) != STARCAL_OK) {
         return 1;
     }
-    const double isig = 1.0 / c->cfg.centroid_sigma_px;
     r[0] = (uv[0] - (double)o->u_px) * isig;
     r[1] = (uv[1] - (double)o->v_px) * isig;
-    for (int a = 0; a < 2; ++a) {
-        for (int q = 0; jp != NULL && q < 7; ++q) {
-            jp[a][q] *= isig;
-        }
-        for (int q = 0; jsw != NULL && q < 3; ++q) {
-            jsw[a][q] *= isig;
-        }
-    }
     return 0;
 }
 
@@ -434,6 +429,7 @@ typedef struct {
 } fcache_t;
 
 _Static_assert(sizeof(prep_t) <= sizeof(((starcal_calib_t *)0)->prep_store), "prep_store too small");
+_Static_assert(STARCAL_LM_FACT_CHAIN == 3, "acfcm_block writes jv[2][3] into starcal_lm_block_t.jv");
 _Static_assert(sizeof(fcache_t) <= sizeof(((starcal_calib_t *)0)->fcache_store), "fcache too small");
 
 // The chain of frame f->k (segment seg) at shutter time offset tau [s] (see chain_t).
@@ -549,7 +545,9 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     *ch = cp;
     double s[3];
     mulv3(CM3(cp->ck), u, s);
-    double jsw[2][3] = {{0.0}}; // written by obs_residual when jv is wanted
+    // Written by obs_residual when jv is wanted and read only then (no zero fill: on the
+    // M7 it was a 48-byte memset call per star image).
+    double jsw[2][3];
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
     }
@@ -931,10 +929,10 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
 {
     chain_t local;
     const chain_t *ch = NULL;
-    double r[2];
     double jp[2][7];
-    double jv[2][3];
-    const starcal_status_t st = acfcm_star(c, p, c->prep_gen, fc, b, r, jp, jv, &local, &ch);
+    // r and jv are written in place (out->rows stays 0 unless the block is usable).
+    const starcal_status_t st =
+        acfcm_star(c, p, c->prep_gen, fc, b, out->r, jp, out->jv, &local, &ch);
     if (st != STARCAL_OK) {
         return (st < 0) ? st : STARCAL_OK;
     }
@@ -966,19 +964,18 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
     out->chain_m = c->chain_m;
     // The free intrinsics (slot and LM column of each, listed by build_problem).
     const uint32_t nd = c->n_jd;
+    const uint8_t *slot = c->jd_slot;
+    const uint32_t *col = c->jd_lm;
+    uint32_t *ocol = out->jd_col;
+    double *d0 = out->jd[0];
+    double *d1 = out->jd[1];
     for (uint32_t a = 0; a < nd; ++a) {
-        const uint32_t q = c->jd_slot[a];
-        out->jd_col[a] = c->jd_lm[a];
-        out->jd[0][a] = jp[0][q];
-        out->jd[1][a] = jp[1][q];
+        const uint32_t q = slot[a];
+        ocol[a] = col[a];
+        d0[a] = jp[0][q];
+        d1[a] = jp[1][q];
     }
     out->nd = nd;
-    for (int a = 0; a < 2; ++a) {
-        out->r[a] = r[a];
-        for (int v = 0; v < 3; ++v) {
-            out->jv[a][v] = jv[a][v];
-        }
-    }
     return fc->per_frame ? STARCAL_OK : starcal_lm_block_densify(out, c->n_lm);
 }
 
@@ -1632,16 +1629,18 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
             double jv[2][3];
             st = acfcm_star(c, p, 1u, &fcl, i, r, gyro ? jp : NULL, jv, &local, &ch);
             if (st == STARCAL_OK) {
-                for (int a = 0; a < 2; ++a) {
+                // Each sum takes row 0's term, then row 1's (both rows per entry in one
+                // load/store); S_vv is symmetric: its upper triangle, mirrored below.
+                for (int q = 0; gyro && q < 7; ++q) {
                     for (int e = 0; e < 3; ++e) {
-                        for (int q = 0; gyro && q < 7; ++q) {
-                            s_pv[q][e] += jp[a][q] * jv[a][e];
-                        }
-                        for (int f = 0; f < 3; ++f) {
-                            s_vv[e][f] += jv[a][e] * jv[a][f];
-                        }
-                        s_vr[e] += jv[a][e] * r[a];
+                        s_pv[q][e] = s_pv[q][e] + jp[0][q] * jv[0][e] + jp[1][q] * jv[1][e];
                     }
+                }
+                for (int e = 0; e < 3; ++e) {
+                    for (int f = e; f < 3; ++f) {
+                        s_vv[e][f] = s_vv[e][f] + jv[0][e] * jv[0][f] + jv[1][e] * jv[1][f];
+                    }
+                    s_vr[e] = s_vr[e] + jv[0][e] * r[0] + jv[1][e] * r[1];
                 }
                 s_rr += r[0] * r[0] + r[1] * r[1];
             }
@@ -1674,6 +1673,11 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
     }
     if (used > 0 || m == STARCAL_CALIB_IAICM) {
         c->post[POST_FRAMES] += 1.0;
+    }
+    for (int e = 0; e < 3; ++e) {
+        for (int f = 0; f < e; ++f) {
+            s_vv[e][f] = s_vv[f][e];
+        }
     }
     const int fused_ok = (fused && used > 0 && fcl.gen == 1u && fcl.k == k && fcl.per_frame) ? 1 : 0;
     if (fused_ok && gyro) {
