@@ -548,6 +548,7 @@ static starcal_status_t acfcm_star(const starcal_calib_t *c, const prep_t *p, ui
     // Written by obs_residual when jv is wanted and read only then (no zero fill: on the
     // M7 it was a 48-byte memset call per star image).
     double jsw[2][3];
+    // cppcheck-suppress legacyUninitvar ; jsw is obs_residual's output, written before read
     if (obs_residual(c, &p->cam, o, s, r, jp, (jv != NULL) ? jsw : NULL) != 0) {
         return 1;
     }
