@@ -24,6 +24,11 @@ enum {
 #define LM_SINGULAR_COND 1e300
 #define LM_REUSE_CONTRACTION 0.1 /* gradient-only trials while the steps shrink this fast */
 #define LM_COARSE_TOL_FACTOR 100.0 /* step_sigma_tol factor of the coarse stage */
+/* Iteration bound of the coarse stage: it only provides a start, so one that creeps (a
+   Huber kink on a small subset: test_coarse_same_minimum crept for 100 iterations at
+   ~1e-5 relative decrease each) hands over to the full-data passes from its best point.
+   The 30k ACFCM benchmark's coarse stage takes 8. */
+#define LM_COARSE_MAX_ITER 20u
 #define LM_COST_NOISE 1e-12 /* relative rounding noise of F allowed in the minimum test */
 
 void starcal_lm_options_default(starcal_lm_options_t *opt)
@@ -883,7 +888,8 @@ static void next_trial(starcal_lm_t *lm)
 {
     const uint32_t n = lm->prob.n_params;
     for (uint32_t tries = 0; tries < 200; ++tries) {
-        if (lm->iter_in_pass >= lm->opt.max_iterations) {
+        if (lm->iter_in_pass >= lm->opt.max_iterations ||
+            (lm->coarse_on && lm->iter_in_pass >= LM_COARSE_MAX_ITER)) {
             finish_pass(lm, STARCAL_LM_STOP_MAX_ITER);
             return;
         }
