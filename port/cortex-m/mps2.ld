@@ -2,8 +2,11 @@
  * 4 MiB of code memory at 0x00000000 and 4 MiB of data RAM at 0x20000000 on both.
  * .data is copied from flash and .bss zeroed by the reset handler (startup.c); the heap
  * (newlib's stdio buffers in test firmware only; lib/ never allocates) grows up from
- * `end`; the stack sits at the top of RAM, __stack_size bytes (default 256 KiB, override
- * with -Wl,--defsym=__stack_size=N), and is painted at reset for the high-water mark. */
+ * `end`; .bss gets its load address in RAM (AT> RAM): placed after .data's load address
+ * in flash, its zero fill would reach past the 4 MiB of code memory once .text + .data +
+ * .bss exceed 4 MiB, and QEMU then loads nothing (a lockup at reset, PC 0). The stack
+ * sits at the top of RAM, __stack_size bytes (default 256 KiB, override with
+ * -Wl,--defsym=__stack_size=N), and is painted at reset for the high-water mark. */
 MEMORY
 {
     FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
@@ -54,7 +57,7 @@ SECTIONS
         *(COMMON)
         . = ALIGN(8);
         __bss_end = .;
-    } > RAM
+    } > RAM AT> RAM
 
     end = .;
     _end = .;
