@@ -396,6 +396,24 @@ static void jslot_intrinsics(const double jp[2][7], double jslot[2][STARCAL_CALI
 // Columns of the chain matrix B (chain_t.b).
 enum { CH_ATT = 0, CH_MOUNT = 3, CH_BIAS = 6, CH_TIME = 9, CH_COLS = 10 };
 
+// Column of chain_t's B for parameter slot sl of a star image in segment seg: that
+// segment's reference attitude, the mounting, the bias or the time offset; -1 for a slot
+// that does not enter the chain (intrinsics, other segments' attitudes).
+static inline int chain_col(uint32_t sl, uint32_t seg)
+{
+    const uint32_t att = STARCAL_CALIB_SLOT_ATT + 3u * seg;
+    if (sl >= att && sl < att + 3u) {
+        return CH_ATT + (int)(sl - att);
+    }
+    if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
+        return CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
+    }
+    if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
+        return CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
+    }
+    return (sl == STARCAL_CALIB_SLOT_TIME) ? CH_TIME : -1;
+}
+
 // Rotation chain of one frame (of one star image when a rolling-shutter row time makes the
 // shutter rotation R star-dependent): s = C u with
 //   C = C_SG R ΔC exp([e x]) C_SGᵀ C_{S_r I},   R = exp(-[ω x] τ),
@@ -942,16 +960,7 @@ static starcal_status_t acfcm_block(starcal_calib_t *c, const prep_t *p, fcache_
         // B in LM columns: slot q of the attitude (this segment), mounting, bias, time.
         for (uint32_t q = 0; q < c->n_lm; ++q) {
             const uint32_t sl = c->lm_to_slot[q];
-            int col = -1;
-            if (sl >= STARCAL_CALIB_SLOT_ATT + 3u * seg && sl < STARCAL_CALIB_SLOT_ATT + 3u * seg + 3u) {
-                col = CH_ATT + (int)(sl - STARCAL_CALIB_SLOT_ATT - 3u * seg);
-            } else if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
-                col = CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
-            } else if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
-                col = CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
-            } else if (sl == STARCAL_CALIB_SLOT_TIME) {
-                col = CH_TIME;
-            }
+            const int col = chain_col(sl, seg);
             for (uint32_t v = 0; v < 3; ++v) {
                 c->chain_m[v * STARCAL_LM_NMAX + q] = (col >= 0) ? ch->b[v][col] : 0.0;
             }
@@ -1690,16 +1699,7 @@ static void post_frame(starcal_calib_t *c, uint32_t k, const prep_t *p)
         const uint32_t seg = fr->segment;
         for (uint32_t a = 0; a < n; ++a) {
             const uint32_t sl = c->lm_to_slot[a];
-            int col = -1;
-            if (sl >= STARCAL_CALIB_SLOT_ATT + 3u * seg && sl < STARCAL_CALIB_SLOT_ATT + 3u * seg + 3u) {
-                col = CH_ATT + (int)(sl - STARCAL_CALIB_SLOT_ATT - 3u * seg);
-            } else if (sl >= STARCAL_CALIB_SLOT_MOUNT && sl < STARCAL_CALIB_SLOT_MOUNT + 3u) {
-                col = CH_MOUNT + (int)(sl - STARCAL_CALIB_SLOT_MOUNT);
-            } else if (sl >= STARCAL_CALIB_SLOT_BIAS && sl < STARCAL_CALIB_SLOT_BIAS + 3u) {
-                col = CH_BIAS + (int)(sl - STARCAL_CALIB_SLOT_BIAS);
-            } else if (sl == STARCAL_CALIB_SLOT_TIME) {
-                col = CH_TIME;
-            }
+            const int col = chain_col(sl, seg);
             for (int d = 0; d < 3; ++d) {
                 double v = 0.0;
                 for (int e = 0; e < 3; ++e) {

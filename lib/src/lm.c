@@ -1111,6 +1111,17 @@ static void start_scale(starcal_lm_t *lm)
     sweep_reset(lm);
 }
 
+// Start a pass at x: one sweep over the blocks evaluates F (and H, g) there as the pass's
+// initial trial.
+static void eval_at_x(starcal_lm_t *lm)
+{
+    lm->phase = PH_EVAL;
+    lm->trial_is_initial = 1;
+    sweep_reset(lm);
+    memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
+    acc_reset(lm);
+}
+
 static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
 {
     lm->gonly = 0;
@@ -1142,11 +1153,7 @@ static void finish_pass(starcal_lm_t *lm, starcal_lm_stop_t why)
             start_scale(lm);
             return;
         }
-        lm->phase = PH_EVAL;
-        lm->trial_is_initial = 1;
-        sweep_reset(lm);
-        memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
-        acc_reset(lm);
+        eval_at_x(lm);
         return;
     }
     lm->coarse_on = 0;
@@ -1203,11 +1210,7 @@ static void reject_done(starcal_lm_t *lm)
         finalize(lm);
         return;
     }
-    lm->phase = PH_EVAL;
-    lm->trial_is_initial = 1;
-    sweep_reset(lm);
-    memcpy(lm->xt, lm->x, sizeof(double) * lm->prob.n_params);
-    acc_reset(lm);
+    eval_at_x(lm);
 }
 
 // Covariance (H_data / sigma2 + H_prior)^-1, correlation and the condition number of
