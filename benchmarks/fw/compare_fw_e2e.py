@@ -14,12 +14,20 @@ the whole calibration (identification, LM iterations, covariance) repeats bit fo
 allowed this are gone.) Prints every differing value with both values and its relative
 difference, and the bit-identical count; the firmware's measurement lines are passed
 through.
+
+One exception, for the Cortex-M4F only (--board m4f): its software double (libgcc's
+__aeabi_dsub under QEMU) subtracts 1 ulp wrongly in one case (tests/golden/
+golden_softdouble.c), so there a double may differ by at most M4F_REL_TOL relative, the
+issue's bar for firmware against host (measured: 1 of 56 doubles, refit_rms_px, 8.9e-15);
+integers and the key list must still be equal, and the M7 stays bit for bit.
 """
 import argparse
 import struct
 import subprocess
 import sys
 import tempfile
+
+M4F_REL_TOL = 1e-9  # issue #9: the firmware result equals the host's to 1e-9 relative
 
 def run(cmd, timeout, what):
     # Temporary files, not pipes: QEMU's semihosting console drops output that a lagging
@@ -65,8 +73,9 @@ def dbl(h):
     return struct.unpack("<d", struct.pack("<Q", int(h, 16)))[0]
 
 
-def compare(h, f):
-    """Print the differences of two result blocks; return how many values differ."""
+def compare(h, f, rel_tol=0.0):
+    """Print the differences of two result blocks; return how many values differ (a double
+    within rel_tol relative counts as agreeing, and is printed)."""
     if [k for k, _, _ in h] != [k for k, _, _ in f]:
         print(f"fw_e2e: key lists differ: host {[k for k, _, _ in h]} firmware {[k for k, _, _ in f]}")
         return 1 + len(h)
@@ -80,14 +89,19 @@ def compare(h, f):
         if hv == fv:
             identical += 1
             continue
-        bad += 1
         if kind == "i":
+            bad += 1
             print(f"fw_e2e: {key}: host {hv} firmware {fv} (FAIL)")
             continue
         x, y = dbl(hv), dbl(fv)
         scale = max(abs(x), abs(y))
         rel = abs(x - y) / scale if scale > 0 else 0.0
-        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} (FAIL: not bit-identical)")
+        if rel <= rel_tol:
+            print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} (within {rel_tol:g})")
+            continue
+        bad += 1
+        why = f"beyond {rel_tol:g}" if rel_tol > 0 else "not bit-identical"
+        print(f"fw_e2e: {key}: host {x!r} firmware {y!r} rel {rel:.3g} (FAIL: {why})")
     n_d = sum(1 for _, k, _ in h if k == "d")
     n_i = len(h) - n_d
     same_d = sum(1 for (_, k, a), (_, _, b) in zip(h, f) if k == "d" and a == b)
@@ -110,17 +124,23 @@ def selftest():
         return "%016x" % struct.unpack("<Q", struct.pack("<d", x))[0]
 
     cases = [
-        ("identical", base, 0),
-        ("f 1 ulp off", with_value("result.f_mm", "403999e0e3e793e5"), 1),
-        ("f off by 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 1),
-        ("sigma 1 ulp off", with_value("result.sigma.0", "3fe5f39a422ee89f"), 1),
-        ("flags changed", with_value("result.flags", "1"), 1),
-        ("iterations +1", with_value("result.iterations", "30"), 1),
-        ("key missing", base[:-1], 1),
+        ("identical", base, 0, 0.0),
+        ("f 1 ulp off", with_value("result.f_mm", "403999e0e3e793e5"), 1, 0.0),
+        ("f off by 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 1, 0.0),
+        ("sigma 1 ulp off", with_value("result.sigma.0", "3fe5f39a422ee89f"), 1, 0.0),
+        ("flags changed", with_value("result.flags", "1"), 1, 0.0),
+        ("iterations +1", with_value("result.iterations", "30"), 1, 0.0),
+        ("key missing", base[:-1], 1, 0.0),
+        ("m4f: f 1 ulp off", with_value("result.f_mm", "403999e0e3e793e5"), 0, M4F_REL_TOL),
+        ("m4f: f off by 1e-10", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-10)), 0,
+         M4F_REL_TOL),
+        ("m4f: f off by 1e-8", with_value("result.f_mm", scaled(base[0][2], 1 + 1e-8)), 1,
+         M4F_REL_TOL),
+        ("m4f: flags changed", with_value("result.flags", "1"), 1, M4F_REL_TOL),
     ]
     failed = 0
-    for name, other, want_bad in cases:
-        got_bad = compare(base, other)
+    for name, other, want_bad, tol in cases:
+        got_bad = compare(base, other, tol)
         if (got_bad > 0) != (want_bad > 0):
             print(f"selftest: {name}: compare gave {got_bad} differences, wanted {want_bad}")
             failed += 1
@@ -133,6 +153,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=240)
     ap.add_argument("--selftest", action="store_true", help="check the comparison itself")
     ap.add_argument("--host")
+    ap.add_argument("--board", default="", help=f"m4f: doubles within {M4F_REL_TOL:g} relative")
     ap.add_argument("--firmware", nargs=argparse.REMAINDER)
     a = ap.parse_args()
     if a.selftest:
@@ -147,7 +168,7 @@ def main():
             print(line)
     h = block(host_out, "host")
     f = block(fw_out, "firmware")
-    bad = compare(h, f)
+    bad = compare(h, f, M4F_REL_TOL if a.board == "m4f" else 0.0)
     if bad:
         print(f"fw_e2e: {bad} values differ beyond tolerance")
         return 1

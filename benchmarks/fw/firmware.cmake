@@ -16,9 +16,15 @@ if(STARCAL_CATALOG_BLOB)
   set(STARCAL_FW_E2E_HOST_EXE ${PROJECT_SOURCE_DIR}/build/host-release/bin/fw_e2e_host
       CACHE FILEPATH "fw_e2e_host built by a host build of the same sources")
   math(EXPR SC_FW_E2E_TIMEOUT "240 * ${STARCAL_FW_TIMEOUT_SCALE}")
+  # On the M4F only, compare_fw_e2e.py --board m4f allows doubles within 1e-9 relative
+  # (its soft-double subtraction, see tests/golden/golden_softdouble.c).
+  set(SC_FW_E2E_BOARD_ARGS "")
+  if(STARCAL_QEMU_MACHINE STREQUAL "mps2-an386")
+    set(SC_FW_E2E_BOARD_ARGS --board m4f)
+  endif()
   add_test(NAME fw_e2e_host_equal
     COMMAND ${STARCAL_PYTHON3} ${CMAKE_CURRENT_LIST_DIR}/compare_fw_e2e.py
-            --timeout ${SC_FW_E2E_TIMEOUT}
+            --timeout ${SC_FW_E2E_TIMEOUT} ${SC_FW_E2E_BOARD_ARGS}
             --host ${STARCAL_FW_E2E_HOST_EXE}
             --firmware ${STARCAL_TIMEOUT} ${SC_FW_E2E_TIMEOUT} ${STARCAL_QEMU} ${STARCAL_QEMU_ARGS}
                        -icount shift=7 -kernel $<TARGET_FILE:fw_e2e>)
