@@ -55,6 +55,17 @@ struct Method {
     int failed = 0, not_accepted = 0;
 };
 
+// Pixel Jacobian w.r.t. a small rotation δθ of the frame (s -> (I - [δθ×]) s):
+// d(uv)/dδθ = -(d(uv)/ds) [s×], the same for the refit and its linearisation.
+Eigen::Matrix<double, 2, 3> attitude_jacobian(const double js[2][3], const Eigen::Vector3d &s)
+{
+    Eigen::Matrix<double, 2, 3> jsm;
+    jsm << js[0][0], js[0][1], js[0][2], js[1][0], js[1][1], js[1][2];
+    Eigen::Matrix3d sk;
+    sk << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
+    return -jsm * sk;
+}
+
 double refit_rms_noise_free(const starcal_camera_t &cam)
 {
     // Per-frame attitude refit (Gauss–Newton from the true attitude) to the noise-free
@@ -72,7 +83,6 @@ double refit_rms_noise_free(const starcal_camera_t &cam)
             Eigen::Matrix3d r = q.toRotationMatrix();
             Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
             Eigen::Vector3d g = Eigen::Vector3d::Zero();
-            double s2 = 0.0;
             for (uint32_t i = fr.first_obs; i < fr.first_obs + fr.n_obs; ++i) {
                 Eigen::Vector3d u(g_sim.u_i[g_sim.obs[i].star]);
                 Eigen::Vector3d s = r * u;
@@ -80,15 +90,10 @@ double refit_rms_noise_free(const starcal_camera_t &cam)
                 if (starcal_camera_project(&cam, s.data(), uv, nullptr, js) != STARCAL_OK) {
                     continue;
                 }
-                Eigen::Matrix<double, 2, 3> jsm;
-                jsm << js[0][0], js[0][1], js[0][2], js[1][0], js[1][1], js[1][2];
-                Eigen::Matrix3d sk;
-                sk << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
-                Eigen::Matrix<double, 2, 3> jr = -jsm * sk;
+                const Eigen::Matrix<double, 2, 3> jr = attitude_jacobian(js, s);
                 Eigen::Vector2d e(uv[0] - g_sim.u_true[i], uv[1] - g_sim.v_true[i]);
                 h += jr.transpose() * jr;
                 g += jr.transpose() * e;
-                s2 += e.squaredNorm();
                 if (it == 5) {
                     ss += e.squaredNorm();
                     ++n;
@@ -99,7 +104,6 @@ double refit_rms_noise_free(const starcal_camera_t &cam)
             if (a > 0) {
                 q = Eigen::Quaterniond(Eigen::AngleAxisd(a, d / a)) * q;
             }
-            (void)s2;
         }
     }
     return n > 0 ? std::sqrt(ss / (double)n) : 0.0;
@@ -139,11 +143,7 @@ RefitMatrix refit_matrix(const starcal_camera_t &cam)
             if (starcal_camera_project(&cam, s.data(), uv, jp, js) != STARCAL_OK) {
                 continue;
             }
-            Eigen::Matrix<double, 2, 3> jsm;
-            jsm << js[0][0], js[0][1], js[0][2], js[1][0], js[1][1], js[1][2];
-            Eigen::Matrix3d sk;
-            sk << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
-            const Eigen::Matrix<double, 2, 3> a = -jsm * sk;
+            const Eigen::Matrix<double, 2, 3> a = attitude_jacobian(js, s);
             Eigen::Matrix<double, 2, 7> g;
             for (int c = 0; c < 7; ++c) {
                 g(0, c) = jp[0][c];
