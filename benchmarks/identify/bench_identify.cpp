@@ -43,6 +43,7 @@ struct Row {
     unsigned n_matched;
     unsigned n_triangles;
     unsigned n_candidates;
+    unsigned n_verified;
     double us;
 };
 
@@ -133,7 +134,7 @@ int main(int argc, char **argv)
             best = std::min(best, t1 - t0);
         }
         rows.push_back({fr.id, res->solved, static_cast<int>(res->mode), res->n_matched,
-                        res->n_triangles, res->n_candidates, best});
+                        res->n_triangles, res->n_candidates, res->n_verified, best});
         if (res->solved) {
             for (int k = 0; k < 4; ++k) { q_prev2[k] = q_prev[k]; q_prev[k] = res->q_si[k]; }
             have = std::min(have + 1, 2);
@@ -158,10 +159,11 @@ int main(int argc, char **argv)
     if (!csv.empty()) {
         FILE *f = std::fopen(csv.c_str(), "w");
         if (!f) return 5;
-        std::fprintf(f, "frame,solved,mode,n_matched,n_triangles,n_candidates,time_us\n");
+        std::fprintf(f, "frame,solved,mode,n_matched,n_triangles,n_candidates,n_verified,time_us\n");
         for (const auto &r : rows)
-            std::fprintf(f, "%lld,%d,%d,%u,%u,%u,%.1f\n", static_cast<long long>(r.frame),
-                         r.solved, r.mode, r.n_matched, r.n_triangles, r.n_candidates, r.us);
+            std::fprintf(f, "%lld,%d,%d,%u,%u,%u,%u,%.1f\n", static_cast<long long>(r.frame),
+                         r.solved, r.mode, r.n_matched, r.n_triangles, r.n_candidates,
+                         r.n_verified, r.us);
         std::fclose(f);
     }
     return 0;

@@ -186,8 +186,12 @@ typedef struct starcal_identify_result {
                                     fit [px] */
     double nominal_rms_px;     /**< RMS residual with the nominal camera and q_si [px] */
     uint32_t n_triangles;      /**< spot triangles tried */
-    uint32_t n_candidates;     /**< candidate attitudes verified */
+    uint32_t n_candidates;     /**< candidate star triangles considered */
+    uint32_t n_verified;       /**< of those, passed the fourth-star test and verified */
 } starcal_identify_result_t;
+
+/** Buckets of the candidates' photometric order key (internal). */
+#define STARCAL_IDENTIFY_ORDER_KEYS 64
 
 /** Per-spot working data (internal; in the context so that nothing is on the stack). */
 typedef struct starcal_identify_spot_ws {
@@ -246,6 +250,10 @@ typedef struct starcal_identify {
     uint16_t cand[STARCAL_MAX_IDENTIFY_CANDIDATES][3]; /**< candidate star triangles */
     uint8_t tri[STARCAL_IDENTIFY_MAX_TRIANGLES][3]; /**< spot triangles, best first */
     double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
+    double lis_ang[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<
+                                    separations of the brightest spots [rad] */
+    double lis_pwin[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<
+                                    chance of a random pair in each one's window */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
     double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */
@@ -260,6 +268,19 @@ typedef struct starcal_identify {
                                     each bucket (last: number of visible stars) */
     double vis_u0;                         /**< u of bucket 0's left edge [px] */
     double vis_bw;                         /**< bucket width [px] */
+    /* fourth-star test of a spot triangle's candidates (docs/identify.md, step 3) */
+    double pyr_win[STARCAL_MAX_IDENTIFY_SPOTS][6]; /**< per other spot D: cosine windows
+                                    (lo, hi) of its separations from P, A and B, sorted by
+                                    the P window's lo */
+    uint32_t n_pyr;                        /**< entries of pyr_win */
+    double pyr_radius_rad;                 /**< largest P-window separation [rad] */
+    double pyr_wmax;                       /**< widest P window (in cosine) */
+    uint8_t pyr_hit[STARCAL_MAX_IDENTIFY_SPOTS]; /**< per pyr_win entry: a star found */
+    uint16_t pyr_cone[STARCAL_MAX_IDENTIFY_FIELD]; /**< stars around the pivot star */
+    uint8_t cand_key[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< photometric disagreement of
+                                    each candidate, in 1/16 of the tolerance (order key) */
+    uint16_t cand_order[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< candidates, best key first */
+    uint16_t key_start[STARCAL_IDENTIFY_ORDER_KEYS + 1]; /**< counting-sort buckets */
 } starcal_identify_t;
 
 /**

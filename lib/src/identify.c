@@ -26,6 +26,14 @@
 // which it stops early.
 #define FIT_MAX_IT 6
 #define FIT_STEP_TOL 1e-9
+// ... or once its Gauss-Newton decrement sqrt(dx^T H dx) is below FIT_DEC_TOL: the step
+// then moves the model by less than that many of its own posterior sigmas, and every
+// prediction by less than FIT_DEC_TOL * sigma_eff_px. With the camera terms the fits
+// converge only linearly (rate ~0.4 per iteration: the principal point and the attitude
+// tilt nearly compensate, and the residuals' curvature, which Gauss-Newton omits, is of
+// the size of what the priors hold in that direction), so the decrement, not the step in
+// parameter units, is the meaningful stop.
+#define FIT_DEC_TOL 1e-2
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
@@ -683,6 +691,12 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
         }
         double dx[NPAR];
         starcal_mat_chol_solve(NPAR, hm, g, dx);
+        // Gauss-Newton decrement sqrt(dx^T H dx) = sqrt(dx^T g): the step's length in the
+        // fit's own covariance metric (units of the posterior sigma).
+        double dec2 = 0.0;
+        for (int i = 0; i < NPAR; ++i) {
+            dec2 += dx[i] * g[i];
+        }
         double dq[4];
         double qn[4];
         starcal_q_exp(dx, dq);
@@ -702,7 +716,7 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
             return 0;
         }
         ctx->fit_cam.p = np;
-        if (step < FIT_STEP_TOL) {
+        if (step < FIT_STEP_TOL || dec2 < FIT_DEC_TOL * FIT_DEC_TOL) {
             break;
         }
     }
@@ -1247,6 +1261,7 @@ static void result_clear(starcal_identify_result_t *res, size_t n_spots)
     res->nominal_rms_px = 0.0;
     res->n_triangles = 0;
     res->n_candidates = 0;
+    res->n_verified = 0;
 }
 
 // Final attitude of the verified pairs with the nominal camera (step 5), written to res.
@@ -1333,40 +1348,49 @@ static double triple_product(const double a[3], const double b[3], const double 
 // dphi, one of the two solutions kept by the handedness); a b sin phi is the triple
 // product. E = N^3 p_a p_b eps_c c / (pi |tp|). Skinny triangles (small |tp|) are
 // therefore the least distinctive. Only the order and the skip test use E.
-static double triangle_expect(const starcal_identify_t *ctx, const double *si,
-                              const double *sj, const double *sk)
+static double triangle_expect(const starcal_identify_t *ctx, uint32_t i, uint32_t j,
+                              uint32_t k)
 {
     const double n = (double)ctx->sky.n_stars;
-    const double side[3] = {starcal_v3_angle(sj, sk), starcal_v3_angle(si, sk),
-                            starcal_v3_angle(si, sj)};
+    const double side[3] = {ctx->lis_ang[j][k], ctx->lis_ang[i][k], ctx->lis_ang[i][j]};
+    const double pw[3] = {ctx->lis_pwin[j][k], ctx->lis_pwin[i][k], ctx->lis_pwin[i][j]};
     int longest = 0;
-    for (int i = 1; i < 3; ++i) {
-        if (side[i] > side[longest]) {
-            longest = i;
+    for (int q = 1; q < 3; ++q) {
+        if (side[q] > side[longest]) {
+            longest = q;
         }
     }
-    const double a = side[(longest + 1) % 3];
-    const double b = side[(longest + 2) % 3];
+    const double pa = pw[(longest + 1) % 3];
+    const double pb = pw[(longest + 2) % 3];
     const double c = side[longest];
-    const double pa = 0.5 * (starcal_cos(lo_of(ctx, a)) - starcal_cos(hi_of(ctx, a)));
-    const double pb = 0.5 * (starcal_cos(lo_of(ctx, b)) - starcal_cos(hi_of(ctx, b)));
-    const double tp = fabs(triple_product(si, sj, sk));
+    const double tp = fabs(triple_product(ctx->spots[ctx->order[i]].s_s,
+                                          ctx->spots[ctx->order[j]].s_s,
+                                          ctx->spots[ctx->order[k]].s_s));
     const double pc = eps_of(ctx, c) * c / (STARCAL_PI * ((tp > 1e-12) ? tp : 1e-12));
     return n * n * n * pa * pb * ((pc < 1.0) ? pc : 1.0);
 }
 
 // All triangles of the m brightest spots, most distinctive first (insertion sort of at
-// most C(STARCAL_MAX_IDENTIFY_LIS_SPOTS, 3) entries). Returns the count.
+// most C(STARCAL_MAX_IDENTIFY_LIS_SPOTS, 3) entries). Returns the count. The m (m - 1) / 2
+// separations and their window chances are computed once, not per triangle.
 static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
 {
+    for (uint32_t i = 0; i < m; ++i) {
+        for (uint32_t j = i + 1; j < m; ++j) {
+            const double t = starcal_v3_angle(ctx->spots[ctx->order[i]].s_s,
+                                              ctx->spots[ctx->order[j]].s_s);
+            const double pw = 0.5 * (starcal_cos(lo_of(ctx, t)) - starcal_cos(hi_of(ctx, t)));
+            ctx->lis_ang[i][j] = t;
+            ctx->lis_ang[j][i] = t;
+            ctx->lis_pwin[i][j] = pw;
+            ctx->lis_pwin[j][i] = pw;
+        }
+    }
     uint32_t n = 0;
     for (uint32_t i = 0; i < m; ++i) {
         for (uint32_t j = i + 1; j < m; ++j) {
             for (uint32_t k = j + 1; k < m; ++k) {
-                const double *si = ctx->spots[ctx->order[i]].s_s;
-                const double *sj = ctx->spots[ctx->order[j]].s_s;
-                const double *sk = ctx->spots[ctx->order[k]].s_s;
-                const double e = triangle_expect(ctx, si, sj, sk);
+                const double e = triangle_expect(ctx, i, j, k);
                 uint32_t p = n;
                 while (p > 0 && ctx->tri_expect[p - 1] > e) {
                     ctx->tri_expect[p] = ctx->tri_expect[p - 1];
@@ -1520,6 +1544,187 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     return overflow ? -1 : nc;
 }
 
+// ---- candidate order ---------------------------------------------------------------------
+//
+// A triangle's candidates are verified in the order of their photometric agreement with
+// the spots: with the spot magnitudes M = -2.5 log10(flux) (zero point unknown) and the
+// catalogue magnitudes m of the candidate (x, y, z), the key is
+// |(m_y - m_x) - (M_A - M_P)| + |(m_z - m_x) - (M_B - M_P)| in 1/16 of photometric_tol_mag
+// (counting sort, ties in candidate order). Only the order changes, every candidate is
+// still verified until one is accepted: the correct candidate, whose magnitude
+// differences agree to the photometric noise, comes first instead of after half of the
+// random star triangles of its windows (40-300 on the reference sensor). Without
+// photometry (photometric_tol_mag 0, no magnitude callback, a spot without a positive
+// flux) the order is the candidates' own.
+
+static void order_candidates(starcal_identify_t *ctx, const starcal_identify_spot_ws_t *const sv[3],
+                             uint32_t nc, starcal_status_t *st)
+{
+    enum { NK = STARCAL_IDENTIFY_ORDER_KEYS };
+    const int use = ctx->cfg.photometric_tol_mag > 0.0 && ctx->sky.mag != NULL &&
+                    sv[0]->flux > 0.0f && sv[1]->flux > 0.0f && sv[2]->flux > 0.0f;
+    if (!use) {
+        for (uint32_t c = 0; c < nc; ++c) {
+            ctx->cand_order[c] = (uint16_t)c;
+        }
+        return;
+    }
+    const double mp = -2.5 * starcal_log10((double)sv[0]->flux);
+    const double da = -2.5 * starcal_log10((double)sv[1]->flux) - mp;
+    const double db = -2.5 * starcal_log10((double)sv[2]->flux) - mp;
+    const double scale = 16.0 / ctx->cfg.photometric_tol_mag;
+    uint16_t *start = ctx->key_start;
+    for (int k = 0; k <= NK; ++k) {
+        start[k] = 0;
+    }
+    for (uint32_t c = 0; c < nc; ++c) {
+        float m[3];
+        for (int v = 0; v < 3; ++v) {
+            *st = ctx->sky.mag(ctx->sky.user, ctx->cand[c][v], &m[v]);
+            if (*st != STARCAL_OK) {
+                return;
+            }
+        }
+        const double d = fabs((double)m[1] - (double)m[0] - da) +
+                         fabs((double)m[2] - (double)m[0] - db);
+        const double kd = d * scale;
+        const uint8_t key = (kd < (double)(NK - 1)) ? (uint8_t)kd : (uint8_t)(NK - 1);
+        ctx->cand_key[c] = key;
+        start[key + 1]++;
+    }
+    for (int k = 0; k < NK; ++k) {
+        start[k + 1] = (uint16_t)(start[k + 1] + start[k]);
+    }
+    for (uint32_t c = 0; c < nc; ++c) {
+        ctx->cand_order[start[ctx->cand_key[c]]++] = (uint16_t)c;
+    }
+}
+
+// ---- fourth-star test --------------------------------------------------------------------
+//
+// Pyramid's idea (Mortari et al., "The Pyramid Star Identification Technique", Navigation
+// 51(3), 2004) without an attitude: a candidate star triangle (x, y, z) for the spot
+// triangle (P, A, B) is verified only if at least `need` other spots D each have a
+// catalogue star w (not x, y, z) whose separations from x, y and z all lie in the pair
+// windows [lo, hi] of D's separations from P, A and B. The test is conservative: an
+// accepted identification has at least min_matches matches, so at least
+// need = min_matches - 3 spots beyond the triangle are tied to their true stars, and the
+// separations of true pairs lie in their windows (the tolerances bound them, the same
+// bound the triangle's own sides passed); with the correct (x, y, z) each such spot is
+// therefore a hit. For a wrong candidate a spot is a hit with the chance that a random
+// star falls in the intersection of three annuli a window wide (a few 0.01 per spot on
+// the reference sensor), while the loose matching it replaces as the first filter
+// accepts any star within a gate that grows with the distance from the triangle.
+
+// The other work spots' windows for the spot triangle (tri: work-order indices of P, A, B).
+static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
+                      const starcal_identify_spot_ws_t *const v[3])
+{
+    uint32_t n = 0;
+    double radius = 0.0;
+    double wmax = 0.0;
+    for (uint32_t i = 0; i < ctx->n_work; ++i) {
+        if (i == tri[0] || i == tri[1] || i == tri[2]) {
+            continue;
+        }
+        const double *sd = ctx->spots[ctx->order[i]].s_s;
+        double w[6];
+        for (int k = 0; k < 3; ++k) {
+            const double th = starcal_v3_angle(v[k]->s_s, sd);
+            const double hi = hi_of(ctx, th);
+            w[2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
+            w[2 * k + 1] = starcal_cos(lo_of(ctx, th));
+            if (k == 0) {
+                radius = (hi > radius) ? hi : radius;
+                wmax = (w[1] - w[0] > wmax) ? w[1] - w[0] : wmax;
+            }
+        }
+        // Insertion sort by the P window's lo (at most STARCAL_MAX_IDENTIFY_SPOTS entries).
+        uint32_t p = n;
+        while (p > 0 && ctx->pyr_win[p - 1][0] > w[0]) {
+            memcpy(ctx->pyr_win[p], ctx->pyr_win[p - 1], sizeof ctx->pyr_win[p]);
+            --p;
+        }
+        memcpy(ctx->pyr_win[p], w, sizeof w);
+        ++n;
+    }
+    ctx->n_pyr = n;
+    ctx->pyr_radius_rad = (radius < STARCAL_PI) ? radius : STARCAL_PI;
+    ctx->pyr_wmax = wmax;
+}
+
+// 1 if candidate c has at least `need` hits (or cannot be judged: the cone around x is over
+// capacity), 0 if not; -1 with *st set on a catalogue error.
+static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need,
+                    starcal_status_t *st)
+{
+    if (need == 0u) {
+        return 1;
+    }
+    if (ctx->n_pyr < need) {
+        return 0;
+    }
+    double u[3][3];
+    for (int k = 0; k < 3; ++k) {
+        *st = ctx->sky.star(ctx->sky.user, c3[k], u[k]);
+        if (*st != STARCAL_OK) {
+            return -1;
+        }
+    }
+    size_t n = 0;
+    *st = ctx->sky.cone(ctx->sky.user, u[0], ctx->pyr_radius_rad, ctx->pyr_cone,
+                        STARCAL_MAX_IDENTIFY_FIELD, &n);
+    if (*st == STARCAL_ERR_CAPACITY) {
+        *st = STARCAL_OK;
+        return 1;
+    }
+    if (*st != STARCAL_OK) {
+        return -1;
+    }
+    n = (n < STARCAL_MAX_IDENTIFY_FIELD) ? n : STARCAL_MAX_IDENTIFY_FIELD;
+    memset(ctx->pyr_hit, 0, ctx->n_pyr);
+    uint32_t hits = 0;
+    double(*win)[6] = ctx->pyr_win;
+    for (size_t i = 0; i < n; ++i) {
+        const uint16_t w = ctx->pyr_cone[i];
+        if (w == c3[0] || w == c3[1] || w == c3[2] || w >= ctx->sky.n_stars) {
+            continue;
+        }
+        double uw[3];
+        *st = ctx->sky.star(ctx->sky.user, w, uw);
+        if (*st != STARCAL_OK) {
+            return -1;
+        }
+        const double cx = starcal_v3_dot(u[0], uw);
+        // First window whose lo reaches cx - wmax (binary search; lo is sorted): no
+        // earlier window can hold cx.
+        uint32_t lo = 0;
+        uint32_t hi = ctx->n_pyr;
+        while (lo < hi) {
+            const uint32_t mid = lo + (hi - lo) / 2u;
+            if (win[mid][0] < cx - ctx->pyr_wmax) {
+                lo = mid + 1u;
+            } else {
+                hi = mid;
+            }
+        }
+        for (uint32_t d = lo; d < ctx->n_pyr && win[d][0] <= cx; ++d) {
+            if (ctx->pyr_hit[d] || cx > win[d][1]) {
+                continue;
+            }
+            const double cy = starcal_v3_dot(u[1], uw);
+            const double cz = starcal_v3_dot(u[2], uw);
+            if (cy >= win[d][2] && cy <= win[d][3] && cz >= win[d][4] && cz <= win[d][5]) {
+                ctx->pyr_hit[d] = 1;
+                if (++hits >= need) {
+                    return 1;
+                }
+            }
+        }
+    }
+    return 0;
+}
+
 static starcal_status_t check_call(const starcal_identify_t *ctx, const starcal_spot_t *spots,
                                    size_t n, const starcal_identify_result_t *res)
 {
@@ -1543,6 +1748,8 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
         return STARCAL_OK;
     }
     index_spots_u(ctx);
+    // Fourth-star test threshold: the spots beyond the triangle an acceptance needs.
+    const uint32_t need = (ctx->cfg.min_matches > 3u) ? ctx->cfg.min_matches - 3u : 0u;
     uint32_t total = 0;
     const uint32_t n_tri = rank_triangles(ctx, m);
     for (uint32_t t = 0; t < ctx->cfg.max_triangles && t < n_tri; ++t) {
@@ -1570,12 +1777,30 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
         if (nc == -2) {
             return st;
         }
-        for (int c = 0; c < nc; ++c) {
+        if (nc > 0) {
+            const uint32_t tri_pab[3] = {tri[pv], tri[(pv + 1) % 3], tri[(pv + 2) % 3]};
+            const starcal_identify_spot_ws_t *const v[3] = {sp, sa, sb};
+            pyr_setup(ctx, tri_pab, v);
+            order_candidates(ctx, v, (uint32_t)nc, &st);
+            if (st != STARCAL_OK) {
+                return st;
+            }
+        }
+        for (int r = 0; r < nc; ++r) {
+            const int c = ctx->cand_order[r];
             if (total >= ctx->cfg.max_candidates) {
                 return STARCAL_OK;
             }
             ++total;
             res->n_candidates++;
+            const int pass = pyr_pass(ctx, ctx->cand[c], need, &st);
+            if (pass < 0) {
+                return st;
+            }
+            if (pass == 0) {
+                continue;
+            }
+            res->n_verified++;
             starcal_attitude_obs_t obs[3];
             const starcal_identify_spot_ws_t *sv[3] = {sp, sa, sb};
             for (int v = 0; v < 3; ++v) {
