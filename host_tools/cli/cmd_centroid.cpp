@@ -1,6 +1,8 @@
 // `starcal centroid DATASET [--out DIR]`: star spots of every image in frames.csv, with
 // the flight centroiding code (lib/centroid), written as centroids.csv (accepted spots,
 // brightest first per frame) and rejected.csv (rejected candidates and why).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -24,7 +26,7 @@ namespace {
 const char *kHelp =
     "usage: starcal centroid DATASET [--out DIR] [--method fit|windowed|mean]\n"
     "                        [--k-sigma K] [--gain E_PER_ADU] [--max-elongation R]\n"
-    "                        [--min-noise ADU] [--saturation ADU]\n\n"
+    "                        [--min-noise ADU] [--saturation ADU] [--join-gap PX]\n\n"
     "Finds the star spots in every image named by DATASET/frames.csv (8/16-bit PNG,\n"
     "TIFF, JPEG; colour is read as luminance) and writes DIR/centroids.csv\n"
     "(frame,u_px,v_px,flux: accepted spots, brightest first in each frame; pixel (0,0)\n"
@@ -38,7 +40,13 @@ const char *kHelp =
     "  --gain G           e-/ADU for the fit's shot-noise weights (1)\n"
     "  --max-elongation R trail rejection axis ratio (3)\n"
     "  --min-noise N      floor of the background noise estimate [ADU] (0.5)\n"
-    "  --saturation S     saturation level [ADU] (full scale of the image depth)\n\n"
+    "  --saturation S     saturation level [ADU] (full scale of the image depth)\n"
+    "  --join-gap PX      join detected regions whose bounding boxes are at most PX\n"
+    "                     pixels apart into one spot (fragments of one trailed or\n"
+    "                     spread star image); 0 = off. Default from DATASET/sensor.json:\n"
+    "                     floor(3 centroid_sigma_px), the 3-sigma centroid error within\n"
+    "                     which two detections are not two stars at that accuracy (0 when\n"
+    "                     the field or the file is absent; feb16's 1.0 px gives 3)\n\n"
     "example:\n"
     "  starcal centroid /work/shared/real/openstartracker_may8_0.1sec_gain40 --out /tmp/may8\n\n"
     "exit codes: 0 ok, 1 no spot accepted in any frame, 2 bad input\n";
@@ -54,6 +62,21 @@ const char *reason_name(uint8_t r)
     case STARCAL_CENTROID_REJ_FAINT: return "faint";
     default: return "unknown";
     }
+}
+
+// Default fragment-joining gap [px] from DATASET/sensor.json: floor(3 centroid_sigma_px)
+// (the 3-sigma centroid error: detections whose regions come that close are not two
+// stars at that accuracy, and identification's gates, derived from the same sigma, could
+// not tell them apart), capped at STARCAL_CENTROID_MAX_JOIN_GAP; 0 without the field or
+// the file.
+int default_join_gap(const std::string &dataset)
+{
+    const std::string path = starcal_io::join_path(dataset, "sensor.json");
+    if (!starcal_io::file_exists(path)) return 0;
+    const starcal_io::SensorJson sj = starcal_io::read_sensor_json(path);
+    if (!sj.centroid_sigma_px) return 0;
+    const double g = std::floor(3.0 * *sj.centroid_sigma_px);
+    return g <= 0.0 ? 0 : static_cast<int>(std::min<double>(g, STARCAL_CENTROID_MAX_JOIN_GAP));
 }
 
 bool parse_number(const std::string &opt, const std::string &text, double lo, double hi,
@@ -79,6 +102,7 @@ int run(const std::vector<std::string> &args)
     starcal_centroid_config_t cfg;
     starcal_centroid_config_default(&cfg);
     std::string dataset, out_dir;
+    int join_gap = -1;  // -1: from sensor.json (default_join_gap)
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string &a = args[i];
         const bool has_value = i + 1 < args.size();
@@ -112,6 +136,14 @@ int run(const std::vector<std::string> &args)
         } else if (a == "--saturation" && has_value) {
             if (!parse_number(a, args[++i], 1, 65535, &v)) return starcal_cli::kExitBadInput;
             cfg.saturation_adu = static_cast<uint32_t>(v);
+        } else if (a == "--join-gap" && has_value) {
+            if (!parse_number(a, args[++i], 0, STARCAL_CENTROID_MAX_JOIN_GAP, &v) ||
+                v != static_cast<double>(static_cast<int>(v))) {
+                if (v != static_cast<double>(static_cast<int>(v)))
+                    std::fprintf(stderr, "starcal centroid: --join-gap needs a whole number\n");
+                return starcal_cli::kExitBadInput;
+            }
+            join_gap = static_cast<int>(v);
         } else if (!a.empty() && a[0] == '-') {
             std::fprintf(stderr, "starcal centroid: unknown option or missing value: %s\n%s",
                          a.c_str(), kHelp);
@@ -128,6 +160,15 @@ int run(const std::vector<std::string> &args)
         return starcal_cli::kExitBadInput;
     }
     if (out_dir.empty()) out_dir = dataset;
+    if (join_gap < 0) {
+        try {
+            join_gap = default_join_gap(dataset);
+        } catch (const starcal_io::BadInput &e) {
+            std::fprintf(stderr, "%s\n", e.what());
+            return starcal_cli::kExitBadInput;
+        }
+    }
+    cfg.join_gap_px = static_cast<uint16_t>(join_gap);
 
     auto ctx = std::make_unique<starcal_centroid_ctx_t>();
     if (starcal_centroid_init(ctx.get(), &cfg) != STARCAL_OK) {
@@ -187,9 +228,10 @@ int run(const std::vector<std::string> &args)
                 rejected.push_back({fr.id, *starcal_centroid_rejected(ctx.get(), i)});
             }
             total += res.n_spots;
-            std::printf("frame %lld: %u spots (%u found), %u rejected (hot %u, cosmic %u, "
-                        "trail %u, faint %u, size %u), background %.2f noise %.2f%s%s\n",
-                        static_cast<long long>(fr.id), res.n_spots, res.n_accepted,
+            std::printf("frame %lld: %u spots (%u found, %u fragments joined), %u rejected "
+                        "(hot %u, cosmic %u, trail %u, faint %u, size %u), background %.2f "
+                        "noise %.2f%s%s\n",
+                        static_cast<long long>(fr.id), res.n_spots, res.n_accepted, res.n_joined,
                         res.n_rejected, res.rejected_by_reason[STARCAL_CENTROID_REJ_HOT_PIXEL],
                         res.rejected_by_reason[STARCAL_CENTROID_REJ_COSMIC],
                         res.rejected_by_reason[STARCAL_CENTROID_REJ_TRAIL],
@@ -223,7 +265,7 @@ int run(const std::vector<std::string> &args)
         std::fprintf(stderr, "starcal centroid: %s\n", e.what());
         return starcal_cli::kExitBadInput;
     }
-    std::printf("%zu frames, %ld spots -> %s\n", frames.size(), total,
+    std::printf("%zu frames, %ld spots (join gap %d px) -> %s\n", frames.size(), total, join_gap,
                 starcal_io::join_path(out_dir, "centroids.csv").c_str());
     return total > 0 ? starcal_cli::kExitOk : starcal_cli::kExitNoResult;
 }

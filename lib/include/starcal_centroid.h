@@ -20,6 +20,8 @@
  *    recorded as rejected with a reason: too small, too large, faint (3x3 box not
  *    significant: a noise peak), hot pixel (sharp in both axes), cosmic ray (sharp
  *    across one axis), trail (elongated).
+ * 3a. Optionally (`join_gap_px` > 0), kept regions whose bounding boxes come within that
+ *    gap of each other are joined into one spot (fragments of one trailed image).
  * 4. Kept spots are refined by re-reading a small window of the frame: plain thresholded
  *    centre of gravity (baseline), adaptive Gaussian-windowed centre of gravity, or a
  *    weighted least-squares fit of a pixel-integrated Gaussian (default).
@@ -127,6 +129,18 @@ typedef struct starcal_centroid_config {
                                   (0 disables); default 5 (a lone noise pixel at
                                   a 5-sigma threshold reaches it with p ~ 2e-4; a star
                                   of SNR 10 and sigma 0.6-1.5 px has ~ 9.5) */
+    uint16_t join_gap_px;    /**< fragment joining [px], 0..STARCAL_CENTROID_MAX_JOIN_GAP;
+                                  0 (default) = off. Accepted regions whose bounding
+                                  boxes come within this many pixels of each other
+                                  (Chebyshev gap: at most this many pixel rows or
+                                  columns between them; friends-of-friends, so chains
+                                  join) are one star image broken up by the threshold
+                                  (trailed or wide images whose pixels scatter about it)
+                                  and are refined as one spot: union box, summed flux,
+                                  flux-weighted centre, the brightest member's peak.
+                                  For sensors whose images are a few pixels wide leave
+                                  it 0 (two such regions that close are a blend, which
+                                  the deblending handles) */
 } starcal_centroid_config_t;
 
 /** One accepted spot with everything centroiding knows about it. */
@@ -150,6 +164,8 @@ typedef struct starcal_centroid_spot_info {
                               nearer to the neighbour peak (other_x, other_y) were
                               excluded from the refinement (also BLENDED) */
     uint16_t other_x, other_y; /**< the nearest neighbour peak of a split spot [px] */
+    uint8_t n_joined;    /**< detected regions joined into this spot by `join_gap_px`
+                              (1: none joined; saturates at 255) */
 } starcal_centroid_spot_t;
 
 /** One rejected candidate and why. */
@@ -171,6 +187,8 @@ typedef struct starcal_centroid_result {
     uint32_t n_rejected_stored; /**< of those stored, <= STARCAL_CENTROID_MAX_REJECTED */
     uint32_t rejected_by_reason[STARCAL_CENTROID_REJ_COUNT]; /**< counts per reason */
     uint32_t n_regions;        /**< connected regions examined */
+    uint32_t n_joined;         /**< accepted regions joined into a brighter one's spot
+                                    (`join_gap_px`; not counted in n_accepted) */
     uint32_t flags;            /**< STARCAL_CENTROID_OVERFLOW_* / _FRAME_SATURATED */
     float bg_median_adu;       /**< median of the tile backgrounds [ADU] */
     float noise_median_adu;    /**< median of the tile noise sigmas [ADU] */
@@ -232,6 +250,7 @@ typedef struct starcal_centroid_ctx {
     starcal_centroid_segment_t runs_b[STARCAL_CENTROID_MAX_RUNS];
     starcal_centroid_spot_t spots[STARCAL_MAX_SPOTS];
     float spot_key[STARCAL_MAX_SPOTS];
+    uint16_t join_parent[STARCAL_MAX_SPOTS]; /* fragment joining's union-find */
     starcal_centroid_reject_t rejects[STARCAL_CENTROID_MAX_REJECTED];
     starcal_centroid_result_t result;
     /* refinement scratch: window pixels (-1 = saturated) and per-axis PSF terms */

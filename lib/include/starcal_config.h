@@ -86,6 +86,10 @@
 #ifndef STARCAL_CENTROID_MAX_DIM
 #define STARCAL_CENTROID_MAX_DIM 4096
 #endif
+/** Largest centroid fragment-joining gap, starcal_centroid_config_t::join_gap_px [px]. */
+#ifndef STARCAL_CENTROID_MAX_JOIN_GAP
+#define STARCAL_CENTROID_MAX_JOIN_GAP 16
+#endif
 /** Largest half-size of the refinement window [px] (window 2h+1 square). */
 #ifndef STARCAL_CENTROID_MAX_FIT_HALF
 #define STARCAL_CENTROID_MAX_FIT_HALF 12

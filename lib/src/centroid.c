@@ -65,6 +65,7 @@ void starcal_centroid_config_default(starcal_centroid_config_t *cfg)
     cfg->fit_half_px = 4u;
     cfg->blend_contrast = 0.05f;
     cfg->min_box_snr = 5.0f;
+    cfg->join_gap_px = 0u;
 }
 
 static int finite_f(float x)
@@ -98,7 +99,8 @@ starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
         cfg->min_sharp_ratio > 1.0f || !(cfg->max_elongation > 1.0f) ||
         cfg->trail_min_pixels < 1u || cfg->fit_half_px < 2u ||
         cfg->fit_half_px > STARCAL_CENTROID_MAX_FIT_HALF || cfg->blend_contrast < 0.0f ||
-        cfg->blend_contrast > 1.0f || cfg->min_box_snr < 0.0f || cfg->min_box_snr > 1000.0f) {
+        cfg->blend_contrast > 1.0f || cfg->min_box_snr < 0.0f || cfg->min_box_snr > 1000.0f ||
+        cfg->join_gap_px > STARCAL_CENTROID_MAX_JOIN_GAP) {
         return STARCAL_ERR_CONFIG;
     }
     switch (cfg->method) {
@@ -847,6 +849,7 @@ static void finalize_region(starcal_centroid_ctx_t *ctx, uint16_t label)
     sp.y_max = g->y_max;
     sp.method = (uint8_t)STARCAL_CENTROID_MEAN;
     sp.n_peaks = 1u;
+    sp.n_joined = 1u;
     store_spot(ctx, &sp, (float)sw);
 }
 
@@ -1026,6 +1029,135 @@ static void extract_regions(starcal_centroid_ctx_t *ctx)
         end_row(ctx, &rs, y, 0);
     }
     end_row(ctx, &rs, f->height_px, 1);
+}
+
+/* ---- fragment joining ------------------------------------------------------------- */
+
+// Chebyshev gap between the bounding boxes of two spots: the larger of the numbers of
+// pixel columns and rows strictly between them (0 when they touch or overlap).
+static uint32_t box_gap(const starcal_centroid_spot_t *a, const starcal_centroid_spot_t *b)
+{
+    const uint32_t lo_x = a->x_min > b->x_min ? a->x_min : b->x_min;
+    const uint32_t hi_x = a->x_max < b->x_max ? a->x_max : b->x_max;
+    const uint32_t lo_y = a->y_min > b->y_min ? a->y_min : b->y_min;
+    const uint32_t hi_y = a->y_max < b->y_max ? a->y_max : b->y_max;
+    const uint32_t gx = lo_x > hi_x + 1u ? lo_x - hi_x - 1u : 0u;
+    const uint32_t gy = lo_y > hi_y + 1u ? lo_y - hi_y - 1u : 0u;
+    return gx > gy ? gx : gy;
+}
+
+static uint32_t join_root(const uint16_t *parent, uint32_t i)
+{
+    for (uint32_t guard = 0u; guard < STARCAL_MAX_SPOTS && parent[i] != i; ++guard) {
+        i = parent[i];
+    }
+    return i;
+}
+
+// Fragment joining (config join_gap_px > 0): the kept regions are linked friends-of-
+// friends when their bounding boxes are at most join_gap_px apart (box_gap), and every
+// group becomes one spot before the refinement: the member with the largest thresholded
+// flux is kept, with the union box, the summed flux and pixel count, the flux-weighted
+// thresholded centre (weights max(flux_thr, 0), equal when all are 0), the OR of the
+// flags, and the peak pixel of the member with the highest peak (the refinement's
+// primary peak and window centre follow from them). O(n^2) in the kept spots.
+static void join_fragments(starcal_centroid_ctx_t *ctx)
+{
+    const uint32_t gap = ctx->cfg.join_gap_px;
+    const uint32_t n = ctx->result.n_spots;
+    if (gap == 0u || n < 2u) {
+        return;
+    }
+    uint16_t *parent = ctx->join_parent;
+    for (uint32_t i = 0u; i < n; ++i) {
+        parent[i] = (uint16_t)i;
+    }
+    for (uint32_t i = 0u; i < n; ++i) {
+        for (uint32_t j = i + 1u; j < n; ++j) {
+            if (box_gap(&ctx->spots[i], &ctx->spots[j]) > gap) {
+                continue;
+            }
+            const uint32_t ri = join_root(parent, i), rj = join_root(parent, j);
+            if (ri == rj) {
+                continue;
+            }
+            // The root is the brighter member (thresholded flux; ties: lower index).
+            const float fi = ctx->spots[ri].flux_thr_adu, fj = ctx->spots[rj].flux_thr_adu;
+            const int keep_i = fi > fj || (fi == fj && ri < rj);
+            parent[keep_i ? rj : ri] = (uint16_t)(keep_i ? ri : rj);
+        }
+    }
+    for (uint32_t i = 0u; i < n; ++i) {
+        parent[i] = (uint16_t)join_root(parent, i);
+    }
+    for (uint32_t r = 0u; r < n; ++r) {
+        if (parent[r] != r) {
+            continue;
+        }
+        starcal_centroid_spot_t *g = &ctx->spots[r];
+        double sw = 0.0, su = 0.0, sv = 0.0, su0 = 0.0, sv0 = 0.0;
+        uint32_t n_members = 0u, n_pix = 0u, n_join = 0u;
+        float flux = 0.0f;
+        const starcal_centroid_spot_t *top = g;
+        for (uint32_t i = 0u; i < n; ++i) {
+            if (parent[i] != r) {
+                continue;
+            }
+            const starcal_centroid_spot_t *m = &ctx->spots[i];
+            const double w = m->flux_thr_adu > 0.0f ? (double)m->flux_thr_adu : 0.0;
+            sw += w;
+            su += w * (double)m->u_mean_px;
+            sv += w * (double)m->v_mean_px;
+            su0 += (double)m->u_mean_px;
+            sv0 += (double)m->v_mean_px;
+            ++n_members;
+            n_pix += m->spot.n_pix;
+            n_join += m->n_joined;
+            flux += m->flux_thr_adu;
+            if (m->spot.peak > top->spot.peak) {
+                top = m;
+            }
+            if (i == r) {
+                continue;
+            }
+            g->x_min = m->x_min < g->x_min ? m->x_min : g->x_min;
+            g->x_max = m->x_max > g->x_max ? m->x_max : g->x_max;
+            g->y_min = m->y_min < g->y_min ? m->y_min : g->y_min;
+            g->y_max = m->y_max > g->y_max ? m->y_max : g->y_max;
+            g->spot.flags |= (uint16_t)(m->spot.flags & (uint16_t)~STARCAL_SPOT_DEFECT);
+            if (!g->has_defect && m->has_defect) {
+                g->has_defect = 1u;
+                g->defect_x = m->defect_x;
+                g->defect_y = m->defect_y;
+                g->spot.flags |= STARCAL_SPOT_DEFECT;
+            }
+        }
+        if (n_members < 2u) {
+            continue;
+        }
+        const double u = sw > 0.0 ? su / sw : su0 / (double)n_members;
+        const double v = sw > 0.0 ? sv / sw : sv0 / (double)n_members;
+        g->peak_x = top->peak_x;
+        g->peak_y = top->peak_y;
+        g->spot.peak = top->spot.peak;
+        g->u_mean_px = (float)u;
+        g->v_mean_px = (float)v;
+        g->spot.u_px = u;
+        g->spot.v_px = v;
+        g->flux_thr_adu = flux;
+        g->spot.flux = flux;
+        g->spot.n_pix = (uint16_t)(n_pix > 65535u ? 65535u : n_pix);
+        g->n_joined = (uint8_t)(n_join > 255u ? 255u : n_join);
+    }
+    uint32_t kept = 0u;
+    for (uint32_t i = 0u; i < n; ++i) {
+        if (parent[i] == i) {
+            ctx->spots[kept++] = ctx->spots[i];
+        }
+    }
+    ctx->result.n_joined = n - kept;
+    ctx->result.n_accepted -= n - kept;
+    ctx->result.n_spots = kept;
 }
 
 /* ---- refinement -------------------------------------------------------------------- */
@@ -1795,6 +1927,7 @@ starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
         ctx->result.flags |= STARCAL_CENTROID_FRAME_SATURATED;
     }
     extract_regions(ctx);
+    join_fragments(ctx);
     for (uint32_t i = 0u; i < ctx->result.n_spots; ++i) {
         refine_spot(ctx, &ctx->spots[i]);
     }
