@@ -441,6 +441,110 @@ static void test_cosmic_and_trail(void **state)
     assert_int_equal(res.rejected_by_reason[STARCAL_CENTROID_REJ_COSMIC], 1);
 }
 
+// Fragment joining. (a) A faint, wide, trailed image (sigma JOIN_TRAIL_SIGMA px smeared over 8 x 4 px,
+// flux JOIN_TRAIL_FLUX: its peak about at the 5-sigma threshold, like feb16's trails) in JOIN_SEEDS
+// noise realisations: the noise breaks it into separate regions (measured: 12 of 20
+// frames give >= 2 spots with join_gap_px 0, the default), and join_gap_px
+// TRAIL_JOIN_GAP_PX makes it one spot (measured: 19 of 20; the other one's fragments are
+// farther apart) within TOL_JOIN_TRAIL_PX of the trail's middle (measured: <= 0.45 px); a
+// star 30 px away gives the identical spot either way. (b) Three stars 5 px apart in a
+// chain (2 px columns between their boxes): joined at gap 2, then split again by the
+// deblending (clear dips between their peaks), so they stay three spots at their centres.
+#define TRAIL_JOIN_GAP_PX 3u
+#define JOIN_SEEDS 20u
+#define JOIN_TRAIL_U 40.0 // the trail's middle [px]
+#define JOIN_TRAIL_V 43.0
+#define JOIN_TRAIL_FLUX 2600.0 // [ADU]
+#define JOIN_TRAIL_SIGMA 2.5 // [px]
+#define JOIN_MIN_FRAGMENTED 8u  // of JOIN_SEEDS frames fragmented without joining (12)
+#define JOIN_MIN_SINGLE 18u      // ... and one spot with it (19)
+#define TOL_JOIN_TRAIL_PX 1.0    // the joined spot vs the trail's middle (<= 0.45 measured)
+static void render_join_frame(uint32_t w, uint32_t h, int chain, uint64_t seed)
+{
+    sc_rng_t r = {seed};
+    img_clear(w, h, BIAS_ADU + SKY_E);
+    if (chain) {
+        for (int i = 0; i < 3; ++i) {
+            const star_t s = {40.0 + 5.0 * i, 40.0 + 1.0 * i, 2000.0, 0.5};
+            img_add_star(w, h, &s);
+        }
+    } else {
+        for (int k = 0; k <= 40; ++k) {
+            const star_t s = {36.0 + 0.2 * k, 41.0 + 0.1 * k, JOIN_TRAIL_FLUX / 41.0, JOIN_TRAIL_SIGMA}; // 8 x 4 px
+            img_add_star(w, h, &s);
+        }
+    }
+    const star_t lone = {80.3, 70.6, 15000.0, 1.0};
+    img_add_star(w, h, &lone);
+    img_to_u16(w, h, w, g_f16, 1, &r);
+}
+
+static uint32_t spots_in_box(const starcal_centroid_result_t *res, double u0, double u1,
+                             double v0, double v1)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < res->n_spots; ++i) {
+        const starcal_centroid_spot_t *s = starcal_centroid_spot(&g_ctx, i);
+        n += (s->spot.u_px >= u0 && s->spot.u_px <= u1 && s->spot.v_px >= v0 &&
+              s->spot.v_px <= v1)
+                 ? 1u
+                 : 0u;
+    }
+    return n;
+}
+
+static void run_join(uint16_t gap, starcal_centroid_result_t *res)
+{
+    starcal_centroid_config_t cfg;
+    starcal_centroid_config_default(&cfg);
+    cfg.join_gap_px = gap;
+    assert_int_equal(starcal_centroid_init(&g_ctx, &cfg), STARCAL_OK);
+    const starcal_frame_view_t f = view16(g_f16, 128, 96, 128);
+    assert_int_equal(starcal_centroid_run(&g_ctx, &f, res), STARCAL_OK);
+}
+
+static void test_join_fragments(void **state)
+{
+    (void)state;
+    starcal_centroid_config_t cfg;
+    starcal_centroid_config_default(&cfg);
+    assert_int_equal(cfg.join_gap_px, 0);
+    uint32_t n_fragmented = 0, n_single = 0;
+    for (uint64_t seed = 1; seed <= JOIN_SEEDS; ++seed) {
+        render_join_frame(128, 96, 0, seed);
+        starcal_centroid_result_t res;
+        run_join(0u, &res);
+        n_fragmented += spots_in_box(&res, 26.0, 54.0, 31.0, 55.0) >= 2u ? 1u : 0u;
+        int li = nearest(&res, 80.3, 70.6, 0.2);
+        assert_true(li >= 0);
+        const starcal_spot_t lone0 = starcal_centroid_spot(&g_ctx, (uint32_t)li)->spot;
+        run_join(TRAIL_JOIN_GAP_PX, &res);
+        // The star far from the trail is untouched: the same spot to the bit.
+        li = nearest(&res, 80.3, 70.6, 0.2);
+        assert_true(li >= 0);
+        const starcal_centroid_spot_t *ls = starcal_centroid_spot(&g_ctx, (uint32_t)li);
+        assert_int_equal(ls->n_joined, 1);
+        assert_true(ls->spot.u_px == lone0.u_px && ls->spot.v_px == lone0.v_px);
+        if (spots_in_box(&res, 26.0, 54.0, 31.0, 55.0) == 1u) {
+            ++n_single;
+            const int ti = nearest(&res, JOIN_TRAIL_U, JOIN_TRAIL_V, TOL_JOIN_TRAIL_PX);
+            assert_true(ti >= 0);
+        }
+    }
+    assert_true(n_fragmented >= JOIN_MIN_FRAGMENTED);
+    assert_true(n_single >= JOIN_MIN_SINGLE);
+    render_join_frame(128, 96, 1, 41ull);
+    for (uint16_t gap = 0; gap <= 2u; ++gap) {
+        starcal_centroid_result_t res;
+        run_join(gap, &res);
+        assert_int_equal(res.n_spots, 4);
+        assert_int_equal(res.n_joined, gap == 2u ? 2 : 0);
+        for (int i = 0; i < 3; ++i) {
+            assert_true(nearest(&res, 40.0 + 5.0 * i, 40.0 + 1.0 * i, 0.2) >= 0);
+        }
+    }
+}
+
 static void test_capacity_overflow(void **state)
 {
     (void)state;
@@ -713,6 +817,9 @@ static void test_bad_input(void **state)
     bad.method = (starcal_centroid_method_t)7;
     assert_int_equal(starcal_centroid_init(&fresh, &bad), STARCAL_ERR_CONFIG);
     bad = cfg;
+    bad.join_gap_px = STARCAL_CENTROID_MAX_JOIN_GAP + 1u;
+    assert_int_equal(starcal_centroid_init(&fresh, &bad), STARCAL_ERR_CONFIG);
+    bad = cfg;
     bad.max_pixels = STARCAL_CENTROID_MAX_SPOT_PIXELS + 1u;
     assert_int_equal(starcal_centroid_init(&fresh, &bad), STARCAL_ERR_CONFIG);
     bad = cfg;
@@ -779,6 +886,7 @@ int main(void)
         cmocka_unit_test(test_close_pair),
         cmocka_unit_test(test_hot_pixels),
         cmocka_unit_test(test_cosmic_and_trail),
+        cmocka_unit_test(test_join_fragments),
         cmocka_unit_test(test_capacity_overflow),
         cmocka_unit_test(test_tiny_frames),
         cmocka_unit_test(test_max_dimensions),
