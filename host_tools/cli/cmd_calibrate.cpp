@@ -54,6 +54,9 @@ const char *kHelp =
     "  --photometric-tol-mag X identification drops a match more than X mag off the\n"
     "                          frame's flux-magnitude relation (default 1; 0: off, for\n"
     "                          images whose fluxes do not follow magnitudes)\n"
+    "  --join-gap PX           centroiding images: join detected regions at most PX px\n"
+    "                          apart into one spot (as `starcal centroid --join-gap`;\n"
+    "                          default floor(3 centroid_sigma_px) of sensor.json; 0: off)\n"
     "  --no-plots              skip the PNG plots\n"
     "  --quiet                 no progress, no summary\n"
     "  --json                  print report.json on stdout instead of the summary\n\n"
@@ -67,6 +70,7 @@ struct Args {
     double prior_arcsec = 10.0;
     double arw_deg_rth = -1.0, bias_deg_h = -1.0;
     double photometric_tol_mag = -1.0;  // < 0: the library's default
+    int join_gap_px = -1;               // < 0: default_join_gap_px of sensor.json
     bool estimate_bias = false, plots = true, quiet = false, json = false;
 };
 
@@ -108,6 +112,13 @@ Args parse_args(const std::vector<std::string> &args)
             a.arw_deg_rth = parse_number(s, value());
         } else if (s == "--bias-sigma") {
             a.bias_deg_h = parse_number(s, value());
+        } else if (s == "--join-gap") {
+            const double g = parse_number(s, value());
+            if (!(g >= 0.0 && g <= STARCAL_CENTROID_MAX_JOIN_GAP) || g != std::floor(g)) {
+                usage_error("--join-gap: expected a whole number of pixels in 0.." +
+                            std::to_string(STARCAL_CENTROID_MAX_JOIN_GAP));
+            }
+            a.join_gap_px = static_cast<int>(g);
         } else if (s == "--photometric-tol-mag") {
             a.photometric_tol_mag = parse_number(s, value());
             if (!(a.photometric_tol_mag >= 0.0 && a.photometric_tol_mag <= 10.0)) {
@@ -358,6 +369,8 @@ Run run_sky(const Args &a, const starcal_io::Dataset &ds, const starcal_camera_t
     const double sigma_c = sj.centroid_sigma_px.value_or(0.1);
     cfg.identify.centroid_sigma_px = std::clamp(sigma_c, 0.05, 5.0);
     if (a.photometric_tol_mag >= 0.0) cfg.identify.photometric_tol_mag = a.photometric_tol_mag;
+    cfg.centroid.join_gap_px = static_cast<uint16_t>(
+        a.join_gap_px >= 0 ? a.join_gap_px : starcal_cli::default_join_gap_px(sj.centroid_sigma_px));
     double arw_rad_rts = 0.0, bias_sig_rad_s = 0.0;
     if (sj.gyro) {
         const double arw = a.arw_deg_rth >= 0 ? a.arw_deg_rth : sj.gyro->arw_deg_rth;

@@ -64,19 +64,12 @@ const char *reason_name(uint8_t r)
     }
 }
 
-// Default fragment-joining gap [px] from DATASET/sensor.json: floor(3 centroid_sigma_px)
-// (the 3-sigma centroid error: detections whose regions come that close are not two
-// stars at that accuracy, and identification's gates, derived from the same sigma, could
-// not tell them apart), capped at STARCAL_CENTROID_MAX_JOIN_GAP; 0 without the field or
-// the file.
-int default_join_gap(const std::string &dataset)
+// The join gap from DATASET/sensor.json (default_join_gap_px); 0 without the file.
+int dataset_join_gap(const std::string &dataset)
 {
     const std::string path = starcal_io::join_path(dataset, "sensor.json");
     if (!starcal_io::file_exists(path)) return 0;
-    const starcal_io::SensorJson sj = starcal_io::read_sensor_json(path);
-    if (!sj.centroid_sigma_px) return 0;
-    const double g = std::floor(3.0 * *sj.centroid_sigma_px);
-    return g <= 0.0 ? 0 : static_cast<int>(std::min<double>(g, STARCAL_CENTROID_MAX_JOIN_GAP));
+    return starcal_cli::default_join_gap_px(starcal_io::read_sensor_json(path).centroid_sigma_px);
 }
 
 bool parse_number(const std::string &opt, const std::string &text, double lo, double hi,
@@ -102,7 +95,7 @@ int run(const std::vector<std::string> &args)
     starcal_centroid_config_t cfg;
     starcal_centroid_config_default(&cfg);
     std::string dataset, out_dir;
-    int join_gap = -1;  // -1: from sensor.json (default_join_gap)
+    int join_gap = -1;  // -1: from sensor.json (dataset_join_gap)
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string &a = args[i];
         const bool has_value = i + 1 < args.size();
@@ -162,7 +155,7 @@ int run(const std::vector<std::string> &args)
     if (out_dir.empty()) out_dir = dataset;
     if (join_gap < 0) {
         try {
-            join_gap = default_join_gap(dataset);
+            join_gap = dataset_join_gap(dataset);
         } catch (const starcal_io::BadInput &e) {
             std::fprintf(stderr, "%s\n", e.what());
             return starcal_cli::kExitBadInput;
@@ -269,6 +262,17 @@ int run(const std::vector<std::string> &args)
                 starcal_io::join_path(out_dir, "centroids.csv").c_str());
     return total > 0 ? starcal_cli::kExitOk : starcal_cli::kExitNoResult;
 }
+
+}  // namespace
+
+int starcal_cli::default_join_gap_px(const std::optional<double> &centroid_sigma_px)
+{
+    if (!centroid_sigma_px || !(*centroid_sigma_px > 0.0)) return 0;
+    const double g = std::floor(3.0 * *centroid_sigma_px);
+    return static_cast<int>(std::min<double>(g, STARCAL_CENTROID_MAX_JOIN_GAP));
+}
+
+namespace {
 
 const starcal_cli::Registration reg({"centroid", "star spots of every frame image -> centroids.csv", run});
 
