@@ -3,9 +3,10 @@
 #    residual plots written, and a 16-bit TIFF frame read through the full path;
 #  test_real_identify: lost-in-space on every reference frame with the attitude within
 #    max(1', 5 sigma) of the reference WCS like for like (its directions of the same
-#    spots, fitted with the sensor.json camera; issue #9; not all frames meet it yet, see
+#    spots, fitted with the sensor.json camera; issue #9; all 18 reference frames meet it
+#    since branch realsky3, feb16 with the centroider's fragment joining, see
 #    benchmarks/real/RESULTS.md; a reference WCS that does not fit the stars is checked to
-#    be so, with numbers), label "long" so the default set stays green.
+#    be so, with numbers), label "long" (it was red; 3 s now).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 add_executable(real_png_to_tiff16 ${CMAKE_CURRENT_LIST_DIR}/real_png_to_tiff16.cpp)
@@ -13,7 +14,8 @@ target_link_libraries(real_png_to_tiff16 PRIVATE opencv_core opencv_imgcodecs)
 starcal_host_warnings(real_png_to_tiff16)
 # feb16 has its own entry (test_real_calibrate_feb16) so that each stays well under a
 # minute; it was out while the photometric check left only 1 of its 6 frames identified
-# (5 of 6 with the check configured off for its processed images, --photometric-tol-mag 0,
+# (5 of 6 with the check configured off for its processed images, --photometric-tol-mag 0;
+# 6 of 6 since the centroider joins its trail fragments, join gap 3 px from sensor.json;
 # benchmarks/real/RESULTS.md).
 add_test(NAME test_real_calibrate
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_LIST_DIR}/test_real_images.py
