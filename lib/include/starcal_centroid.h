@@ -292,7 +292,8 @@ STARCAL_WUR starcal_status_t starcal_centroid_init(starcal_centroid_ctx_t *ctx,
  *         STARCAL_CENTROID_MAX_TILES even with tiles enlarged 2^16 times; unreachable
  *         for frames within STARCAL_CENTROID_MAX_DIM).
  * Time: one read of every pixel, plus 1/step^2 of them for the background, plus a
- * bounded window per kept spot. Stack: a few hundred bytes.
+ * bounded window per kept spot, plus (join_gap_px > 0) n^2/2 box tests over the kept
+ * spots. Stack: a few hundred bytes.
  */
 STARCAL_WUR starcal_status_t starcal_centroid_run(starcal_centroid_ctx_t *ctx,
                                                  const starcal_frame_view_t *frame,

@@ -1055,7 +1055,9 @@ static uint32_t join_root(const uint16_t *parent, uint32_t i)
 }
 
 // Fragment joining (config join_gap_px > 0): the kept regions are linked friends-of-
-// friends when their bounding boxes are at most join_gap_px apart (box_gap), and every
+// friends (the percolation grouping of Davis, Efstathiou, Frenk & White 1985, ApJ 292,
+// 371, with the box gap as the linking length) when their bounding boxes are at most
+// join_gap_px apart (box_gap), and every
 // group becomes one spot before the refinement: the member with the largest thresholded
 // flux is kept, with the union box, the summed flux and pixel count, the flux-weighted
 // thresholded centre (weights max(flux_thr, 0), equal when all are 0), the OR of the
