@@ -130,10 +130,12 @@ int run(const std::vector<std::string> &args)
             if (!parse_number(a, args[++i], 1, 65535, &v)) return starcal_cli::kExitBadInput;
             cfg.saturation_adu = static_cast<uint32_t>(v);
         } else if (a == "--join-gap" && has_value) {
-            if (!parse_number(a, args[++i], 0, STARCAL_CENTROID_MAX_JOIN_GAP, &v) ||
-                v != static_cast<double>(static_cast<int>(v))) {
-                if (v != static_cast<double>(static_cast<int>(v)))
-                    std::fprintf(stderr, "starcal centroid: --join-gap needs a whole number\n");
+            if (!parse_number(a, args[++i], 0, STARCAL_CENTROID_MAX_JOIN_GAP, &v)) {
+                return starcal_cli::kExitBadInput;
+            }
+            if (v != std::floor(v)) {
+                std::fprintf(stderr, "starcal centroid: --join-gap needs a whole number of "
+                                     "pixels, got '%s'\n", args[i].c_str());
                 return starcal_cli::kExitBadInput;
             }
             join_gap = static_cast<int>(v);
