@@ -6,7 +6,7 @@
 #    spots, fitted with the sensor.json camera; issue #9; all 18 reference frames meet it
 #    since branch realsky3, feb16 with the centroider's fragment joining, see
 #    benchmarks/real/RESULTS.md; a reference WCS that does not fit the stars is checked to
-#    be so, with numbers), label "long" (it was red; 3 s now).
+#    be so, with numbers); in the default set since it is green (3 s).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 add_executable(real_png_to_tiff16 ${CMAKE_CURRENT_LIST_DIR}/real_png_to_tiff16.cpp)
@@ -36,5 +36,5 @@ set_tests_properties(test_real_calibrate test_real_calibrate_feb16 PROPERTIES
   LABELS "cli;real;integration" TIMEOUT 900)
 # test_real_identify reads Hipparcos-2 (the file catalog_gen builds from) for the stars of
 # reference frames whose WCS is checked unusable (REF_WCS_UNUSABLE in the script).
-set_tests_properties(test_real_identify PROPERTIES LABELS "cli;real;integration;long" TIMEOUT 900
+set_tests_properties(test_real_identify PROPERTIES LABELS "cli;real;integration" TIMEOUT 900
   ENVIRONMENT "STARCAL_HIP2_DAT=${STARCAL_HIP2_DAT}")
