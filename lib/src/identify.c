@@ -33,7 +33,7 @@
 // tilt nearly compensate, and the residuals' curvature, which Gauss-Newton omits, is of
 // the size of what the priors hold in that direction), so the decrement, not the step in
 // parameter units, is the meaningful stop.
-#define FIT_DEC_TOL 1e-2
+#define FIT_DEC_TOL 3e-2
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
