@@ -248,8 +248,9 @@ typedef struct starcal_identify {
     uint16_t next[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: next entry */
     uint16_t partner[2 * STARCAL_MAX_IDENTIFY_PAIRS]; /**< join: partner star */
     uint16_t cand[STARCAL_MAX_IDENTIFY_CANDIDATES][3]; /**< candidate star triangles */
-    uint8_t tri[STARCAL_IDENTIFY_MAX_TRIANGLES][3]; /**< spot triangles, best first */
+    uint8_t tri[STARCAL_IDENTIFY_MAX_TRIANGLES][3]; /**< spot triangles (generation order) */
     double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
+    uint8_t tri_used[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< handed out by next_triangle */
     double lis_ang[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<
                                     separations of the brightest spots [rad] */
     double lis_pwin[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<

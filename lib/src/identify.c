@@ -633,24 +633,24 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
         if (robust_px > 0.0) {
             wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
         }
-        // Lower triangle only (all that starcal_mat_cholesky reads); the full mask
-        // (most calls) without the per-entry test.
-        for (int a = 0; a < 2; ++a) {
-            for (int i = 0; i < NPAR; ++i) {
-                if (!((mask >> i) & 1u)) {
-                    continue;
+        // Lower triangle only (all that starcal_mat_cholesky reads), both residual rows in
+        // one sweep; the full mask (most calls) without the per-entry test.
+        for (int i = 0; i < NPAR; ++i) {
+            if (!((mask >> i) & 1u)) {
+                continue;
+            }
+            const double w0 = wgt * jac[0][i];
+            const double w1 = wgt * jac[1][i];
+            g[i] += w0 * e[0] + w1 * e[1];
+            double *row = &hm[i * NPAR];
+            if (mask == FIT_ALL) {
+                for (int j = 0; j <= i; ++j) {
+                    row[j] += w0 * jac[0][j] + w1 * jac[1][j];
                 }
-                const double wj = wgt * jac[a][i];
-                g[i] += wj * e[a];
-                if (mask == FIT_ALL) {
-                    for (int j = 0; j <= i; ++j) {
-                        hm[i * NPAR + j] += wj * jac[a][j];
-                    }
-                } else {
-                    for (int j = 0; j <= i; ++j) {
-                        if ((mask >> j) & 1u) {
-                            hm[i * NPAR + j] += wj * jac[a][j];
-                        }
+            } else {
+                for (int j = 0; j <= i; ++j) {
+                    if ((mask >> j) & 1u) {
+                        row[j] += w0 * jac[0][j] + w1 * jac[1][j];
                     }
                 }
             }
@@ -1370,9 +1370,10 @@ static double triangle_expect(const starcal_identify_t *ctx, uint32_t i, uint32_
     return n * n * n * pa * pb * ((pc < 1.0) ? pc : 1.0);
 }
 
-// All triangles of the m brightest spots, most distinctive first (insertion sort of at
-// most C(STARCAL_MAX_IDENTIFY_LIS_SPOTS, 3) entries). Returns the count. The m (m - 1) / 2
-// separations and their window chances are computed once, not per triangle.
+// All triangles of the m brightest spots with their expectations, in generation order
+// (i < j < k); next_triangle hands them out most distinctive first. Returns the count.
+// The m (m - 1) / 2 separations and their window chances are computed once, not per
+// triangle.
 static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
 {
     for (uint32_t i = 0; i < m; ++i) {
@@ -1390,22 +1391,34 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
     for (uint32_t i = 0; i < m; ++i) {
         for (uint32_t j = i + 1; j < m; ++j) {
             for (uint32_t k = j + 1; k < m; ++k) {
-                const double e = triangle_expect(ctx, i, j, k);
-                uint32_t p = n;
-                while (p > 0 && ctx->tri_expect[p - 1] > e) {
-                    ctx->tri_expect[p] = ctx->tri_expect[p - 1];
-                    memcpy(ctx->tri[p], ctx->tri[p - 1], sizeof ctx->tri[p]);
-                    --p;
-                }
-                ctx->tri_expect[p] = e;
-                ctx->tri[p][0] = (uint8_t)i;
-                ctx->tri[p][1] = (uint8_t)j;
-                ctx->tri[p][2] = (uint8_t)k;
+                ctx->tri_expect[n] = triangle_expect(ctx, i, j, k);
+                ctx->tri_used[n] = 0;
+                ctx->tri[n][0] = (uint8_t)i;
+                ctx->tri[n][1] = (uint8_t)j;
+                ctx->tri[n][2] = (uint8_t)k;
                 ++n;
             }
         }
     }
     return n;
+}
+
+// The not yet used triangle of least expectation, ties by generation order (the order of
+// a stable sort), marked used; n if none is left. Selection instead of a sort: most frames
+// use one or two triangles of the 220 (O(n) each; all of them O(n^2), as the insertion
+// sort it replaces).
+static uint32_t next_triangle(starcal_identify_t *ctx, uint32_t n)
+{
+    uint32_t best = n;
+    for (uint32_t t = 0; t < n; ++t) {
+        if (!ctx->tri_used[t] && (best == n || ctx->tri_expect[t] < ctx->tri_expect[best])) {
+            best = t;
+        }
+    }
+    if (best < n) {
+        ctx->tri_used[best] = 1;
+    }
+    return best;
 }
 
 // Candidate star triangles for spot triangle (P, A, B) with P the vertex between the two
@@ -1752,7 +1765,8 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
     const uint32_t need = (ctx->cfg.min_matches > 3u) ? ctx->cfg.min_matches - 3u : 0u;
     uint32_t total = 0;
     const uint32_t n_tri = rank_triangles(ctx, m);
-    for (uint32_t t = 0; t < ctx->cfg.max_triangles && t < n_tri; ++t) {
+    for (uint32_t it = 0; it < ctx->cfg.max_triangles && it < n_tri; ++it) {
+        const uint32_t t = next_triangle(ctx, n_tri);
         const uint32_t tri[3] = {ctx->tri[t][0], ctx->tri[t][1], ctx->tri[t][2]};
         res->n_triangles++;
         const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
