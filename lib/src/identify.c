@@ -40,6 +40,9 @@
 // Leave-one-out: a match whose linearised chi-square or prediction width lies within this
 // factor of its threshold is re-judged by the exact nonlinear refit (loo_worst).
 #define LOO_BAND 2.0
+// Lost in space, pass 0: candidates whose photometric order key (1/16 of
+// photometric_tol_mag) is at most this (run_lis).
+#define LIS_PASS0_KEY 8u
 // Largest loose gate used in matching, as a fraction of the smaller detector side: a gate
 // wider than this cannot tell spots apart and the candidate is matched star by star only
 // where unambiguous.
@@ -1570,8 +1573,8 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
 // photometry (photometric_tol_mag 0, no magnitude callback, a spot without a positive
 // flux) the order is the candidates' own.
 
-static void order_candidates(starcal_identify_t *ctx, const starcal_identify_spot_ws_t *const sv[3],
-                             uint32_t nc, starcal_status_t *st)
+static int order_candidates(starcal_identify_t *ctx, const starcal_identify_spot_ws_t *const sv[3],
+                            uint32_t nc, starcal_status_t *st)
 {
     enum { NK = STARCAL_IDENTIFY_ORDER_KEYS };
     const int use = ctx->cfg.photometric_tol_mag > 0.0 && ctx->sky.mag != NULL &&
@@ -1580,7 +1583,7 @@ static void order_candidates(starcal_identify_t *ctx, const starcal_identify_spo
         for (uint32_t c = 0; c < nc; ++c) {
             ctx->cand_order[c] = (uint16_t)c;
         }
-        return;
+        return 0;
     }
     const double mp = -2.5 * starcal_log10((double)sv[0]->flux);
     const double da = -2.5 * starcal_log10((double)sv[1]->flux) - mp;
@@ -1595,7 +1598,7 @@ static void order_candidates(starcal_identify_t *ctx, const starcal_identify_spo
         for (int v = 0; v < 3; ++v) {
             *st = ctx->sky.mag(ctx->sky.user, ctx->cand[c][v], &m[v]);
             if (*st != STARCAL_OK) {
-                return;
+                return 0;
             }
         }
         const double d = fabs((double)m[1] - (double)m[0] - da) +
@@ -1611,6 +1614,7 @@ static void order_candidates(starcal_identify_t *ctx, const starcal_identify_spo
     for (uint32_t c = 0; c < nc; ++c) {
         ctx->cand_order[start[ctx->cand_key[c]]++] = (uint16_t)c;
     }
+    return 1;
 }
 
 // ---- fourth-star test --------------------------------------------------------------------
@@ -1753,6 +1757,53 @@ static starcal_status_t check_call(const starcal_identify_t *ctx, const starcal_
     return STARCAL_OK;
 }
 
+// Candidate c3 of the spot triangle (P, A, B) = sv[0..2] through verification; 1 if it
+// is accepted (res written), 0 if not, -1 with *st set on an error.
+static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws_t *const sv[3],
+                         const uint16_t c3[3], starcal_identify_result_t *res,
+                         starcal_status_t *st)
+{
+    starcal_attitude_obs_t obs[3];
+    for (int v = 0; v < 3; ++v) {
+        memcpy(obs[v].b_s, sv[v]->s_s, sizeof obs[v].b_s);
+        *st = ctx->sky.star(ctx->sky.user, c3[v], obs[v].r_i);
+        if (*st != STARCAL_OK) {
+            return -1;
+        }
+        obs[v].sigma_rad = ctx->ifov_rad;
+    }
+    starcal_attitude_result_t att;
+    if (starcal_attitude_solve(obs, 3, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+        return 0;
+    }
+    // Per-star loose gate: base + (focal error + rotation error of a triangle fit) times
+    // the distance from the triangle's centroid.
+    const double cu = (sv[0]->u_px + sv[1]->u_px + sv[2]->u_px) / 3.0;
+    const double cv = (sv[0]->v_px + sv[1]->v_px + sv[2]->v_px) / 3.0;
+    double l2 = 0.0;
+    for (int v = 0; v < 3; ++v) {
+        l2 += (sv[v]->u_px - cu) * (sv[v]->u_px - cu) + (sv[v]->v_px - cv) * (sv[v]->v_px - cv);
+    }
+    const double l_px = sqrt(l2 / 3.0);
+    const double grow = ctx->cfg.focal_tol_rel + (2.0 * ctx->cfg.distortion_tol_px +
+                                                  3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
+                                                     (l_px > 1.0 ? l_px : 1.0);
+    if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, st)) {
+        if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
+            return 1;
+        }
+    }
+    return (*st != STARCAL_OK) ? -1 : 0;
+}
+
+// Lost in space: the ranked spot triangles in two passes. Pass 0 verifies only the
+// candidates whose photometric key is at most LIS_PASS0_KEY (magnitude differences within
+// half the photometric tolerance of the spots'), pass 1 the others, so that a frame
+// whose first triangles hold a false spot reaches its first triangle of true stars
+// without pre-checking every random star triangle of the triangles before it. Without
+// photometry (no keys) pass 0 verifies everything and there is no pass 1. Every
+// candidate is verified once at most; bounded by max_triangles per pass and
+// max_candidates pre-checked candidates in all.
 static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result_t *res)
 {
     const uint32_t m =
@@ -1765,91 +1816,73 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
     const uint32_t need = (ctx->cfg.min_matches > 3u) ? ctx->cfg.min_matches - 3u : 0u;
     uint32_t total = 0;
     const uint32_t n_tri = rank_triangles(ctx, m);
-    for (uint32_t it = 0; it < ctx->cfg.max_triangles && it < n_tri; ++it) {
-        const uint32_t t = next_triangle(ctx, n_tri);
-        const uint32_t tri[3] = {ctx->tri[t][0], ctx->tri[t][1], ctx->tri[t][2]};
-        res->n_triangles++;
-        const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
-                                                  &ctx->spots[ctx->order[tri[1]]],
-                                                  &ctx->spots[ctx->order[tri[2]]]};
-        // Pivot: the vertex opposite the longest side (its two sides are the shortest,
-        // so their pair windows are the smallest).
-        const double side[3] = {starcal_v3_angle(s[1]->s_s, s[2]->s_s),
-                                starcal_v3_angle(s[0]->s_s, s[2]->s_s),
-                                starcal_v3_angle(s[0]->s_s, s[1]->s_s)};
-        int pv = 0;
-        for (int i = 1; i < 3; ++i) {
-            if (side[i] > side[pv]) {
-                pv = i;
+    int deferred = 0; // pass 0 left keyed candidates for pass 1
+    for (int pass = 0; pass < 2 && (pass == 0 || deferred); ++pass) {
+        for (uint32_t t = 0; t < n_tri; ++t) {
+            ctx->tri_used[t] = 0;
+        }
+        for (uint32_t it = 0; it < ctx->cfg.max_triangles && it < n_tri; ++it) {
+            const uint32_t t = next_triangle(ctx, n_tri);
+            const uint32_t tri[3] = {ctx->tri[t][0], ctx->tri[t][1], ctx->tri[t][2]};
+            res->n_triangles++;
+            const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
+                                                      &ctx->spots[ctx->order[tri[1]]],
+                                                      &ctx->spots[ctx->order[tri[2]]]};
+            // Pivot: the vertex opposite the longest side (its two sides are the
+            // shortest, so their pair windows are the smallest).
+            const double side[3] = {ctx->lis_ang[tri[1]][tri[2]], ctx->lis_ang[tri[0]][tri[2]],
+                                    ctx->lis_ang[tri[0]][tri[1]]};
+            int pv = 0;
+            for (int i = 1; i < 3; ++i) {
+                if (side[i] > side[pv]) {
+                    pv = i;
+                }
             }
-        }
-        const starcal_identify_spot_ws_t *sp = s[pv];
-        const starcal_identify_spot_ws_t *sa = s[(pv + 1) % 3];
-        const starcal_identify_spot_ws_t *sb = s[(pv + 2) % 3];
-        starcal_status_t st = STARCAL_OK;
-        const int nc = triangle_candidates(ctx, sp->s_s, sa->s_s, sb->s_s, &st);
-        if (nc == -2) {
-            return st;
-        }
-        if (nc > 0) {
+            const starcal_identify_spot_ws_t *const sv[3] = {s[pv], s[(pv + 1) % 3],
+                                                             s[(pv + 2) % 3]};
+            starcal_status_t st = STARCAL_OK;
+            const int nc = triangle_candidates(ctx, sv[0]->s_s, sv[1]->s_s, sv[2]->s_s, &st);
+            if (nc == -2) {
+                return st;
+            }
+            if (nc <= 0) {
+                continue;
+            }
             const uint32_t tri_pab[3] = {tri[pv], tri[(pv + 1) % 3], tri[(pv + 2) % 3]};
-            const starcal_identify_spot_ws_t *const v[3] = {sp, sa, sb};
-            pyr_setup(ctx, tri_pab, v);
-            order_candidates(ctx, v, (uint32_t)nc, &st);
+            pyr_setup(ctx, tri_pab, sv);
+            const int keyed = order_candidates(ctx, sv, (uint32_t)nc, &st);
             if (st != STARCAL_OK) {
                 return st;
             }
-        }
-        for (int r = 0; r < nc; ++r) {
-            const int c = ctx->cand_order[r];
-            if (total >= ctx->cfg.max_candidates) {
-                return STARCAL_OK;
+            if (pass == 1 && !keyed) {
+                continue; // verified completely in pass 0
             }
-            ++total;
-            res->n_candidates++;
-            const int pass = pyr_pass(ctx, ctx->cand[c], need, &st);
-            if (pass < 0) {
-                return st;
-            }
-            if (pass == 0) {
-                continue;
-            }
-            res->n_verified++;
-            starcal_attitude_obs_t obs[3];
-            const starcal_identify_spot_ws_t *sv[3] = {sp, sa, sb};
-            for (int v = 0; v < 3; ++v) {
-                memcpy(obs[v].b_s, sv[v]->s_s, sizeof obs[v].b_s);
-                st = ctx->sky.star(ctx->sky.user, ctx->cand[c][v], obs[v].r_i);
-                if (st != STARCAL_OK) {
-                    return st;
+            for (int r = 0; r < nc; ++r) {
+                const uint16_t c = ctx->cand_order[r];
+                res->n_candidates++;
+                if (keyed && ((ctx->cand_key[c] <= LIS_PASS0_KEY) != (pass == 0))) {
+                    if (pass == 0) {
+                        deferred = 1;
+                        break; // sorted by key: the rest is for pass 1
+                    }
+                    continue; // verified in pass 0
                 }
-                obs[v].sigma_rad = ctx->ifov_rad;
-            }
-            starcal_attitude_result_t att;
-            if (starcal_attitude_solve(obs, 3, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
-                continue;
-            }
-            // Per-star loose gate: base + (focal error + rotation error of a triangle fit)
-            // times the distance from the triangle's centroid.
-            const double cu = (sp->u_px + sa->u_px + sb->u_px) / 3.0;
-            const double cv = (sp->v_px + sa->v_px + sb->v_px) / 3.0;
-            double l2 = 0.0;
-            for (int v = 0; v < 3; ++v) {
-                l2 += (sv[v]->u_px - cu) * (sv[v]->u_px - cu) +
-                      (sv[v]->v_px - cv) * (sv[v]->v_px - cv);
-            }
-            const double l_px = sqrt(l2 / 3.0);
-            const double grow = ctx->cfg.focal_tol_rel +
-                                (2.0 * ctx->cfg.distortion_tol_px +
-                                 3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
-                                    (l_px > 1.0 ? l_px : 1.0);
-            if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, &st)) {
-                if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
+                if (total >= ctx->cfg.max_candidates) {
                     return STARCAL_OK;
                 }
-            }
-            if (st != STARCAL_OK) {
-                return st;
+                ++total;
+                const int pre = pyr_pass(ctx, ctx->cand[c], need, &st);
+                if (pre < 0) {
+                    return st;
+                }
+                if (pre == 0) {
+                    continue;
+                }
+                res->n_verified++;
+                const int ok = lis_candidate(ctx, sv, ctx->cand[c], res, &st);
+                if (ok != 0) {
+                    return (ok > 0) ? STARCAL_OK : st;
+                }
             }
         }
     }
