@@ -242,6 +242,7 @@ typedef struct starcal_identify {
     starcal_identify_field_ws_t field[STARCAL_MAX_IDENTIFY_FIELD];
     uint32_t n_field;
     uint16_t field_idx[STARCAL_MAX_IDENTIFY_FIELD];
+    uint16_t prev_spot[STARCAL_MAX_IDENTIFY_FIELD]; /**< matches before a verify round */
     starcal_identify_pair_t pairs_ij[STARCAL_MAX_IDENTIFY_PAIRS];
     starcal_identify_pair_t pairs_ik[STARCAL_MAX_IDENTIFY_PAIRS];
     uint16_t head[STARCAL_MAX_IDENTIFY_STARS];   /**< join: first partner entry per star */

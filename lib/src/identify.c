@@ -1145,6 +1145,25 @@ static starcal_status_t photometric_filter(starcal_identify_t *ctx)
 // width_bound: apply the few-star width bound of loo_worst.
 // Returns 1 if accepted (field[].spot hold the verified matches), else 0; *st carries a
 // catalogue error.
+// The current matches (field star -> spot) into prev_spot, and whether they are unchanged
+// since (same_matches).
+static void snapshot_matches(starcal_identify_t *ctx)
+{
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        ctx->prev_spot[k] = ctx->field[k].spot;
+    }
+}
+
+static int same_matches(const starcal_identify_t *ctx)
+{
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->prev_spot[k] != ctx->field[k].spot) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_rad,
                   double gate0, double grow, double cu, double cv, double amb0,
                   int width_bound, starcal_status_t *st)
@@ -1174,8 +1193,11 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
-    // (distortion still unfitted), twice.
+    // (distortion still unfitted), twice. A round whose matching returns the matches it
+    // was fitted to ends the stage: the next fit would start at its own solution (one
+    // step below FIT_DEC_TOL) and predict the same matches.
     for (int pass = 0; pass < 2; ++pass) {
+        snapshot_matches(ctx);
         if (!fit_model(ctx, FIT_ATT | FIT_F | FIT_PP, ctx->gate_mid_px, ctx->n_field)) {
             return 0;
         }
@@ -1184,6 +1206,9 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         if (n < ctx->cfg.min_matches) {
             return 0;
         }
+        if (same_matches(ctx)) {
+            break;
+        }
     }
     // The full local camera, then the tight gate with the ambiguity radius, three times.
     // The first two rounds need only 4 matches (one beyond the triangle): a false spot let
@@ -1191,15 +1216,22 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // true star falls outside the tight gate; the refit from the survivors brings it back
     // (hard10k: 12 of its 60 unsolved frames). Acceptance still needs enough() at the
     // last round and everything after it.
+    // From the second round on, a round that returns its own matches ends the stage
+    // (as above; the first round changes the robust scale, so it does not count).
     for (int pass = 0; pass < 3; ++pass) {
+        snapshot_matches(ctx);
         if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : ctx->gate_tight_px,
                        ctx->n_field)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_tight_px);
         n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
-        if ((pass < 2) ? (n < 4u) : !enough(ctx, n)) {
+        const int last = (pass == 2) || (pass > 0 && same_matches(ctx));
+        if (!last ? (n < 4u) : !enough(ctx, n)) {
             return 0;
+        }
+        if (last) {
+            break;
         }
     }
     if (!fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
