@@ -190,6 +190,19 @@ STARCAL_WUR starcal_status_t starcal_catalog_pair(const starcal_catalog_t *cat, 
                                                  double *cos_angle);
 
 /**
+ * @brief Pairs first .. first+n-1 of the pair index (ascending angle) into a caller
+ * buffer: starcal_catalog_pair for a run of indices, without the per-pair call.
+ * @param first  index of the first pair; first + n <= pair_count.
+ * @param n      number of pairs to copy (0 allowed).
+ * @param out    output, n entries; may be NULL only if n is 0.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT; STARCAL_ERR_RANGE (the run
+ *   leaves the index; nothing written). Re-entrant; O(n).
+ */
+STARCAL_WUR starcal_status_t starcal_catalog_pair_block(const starcal_catalog_t *cat,
+                                                       uint32_t first, uint32_t n,
+                                                       starcal_catalog_pair_t *out);
+
+/**
  * @brief Copies the pairs with min_rad <= angle <= max_rad into a caller buffer
  * (starcal_catalog_pair_range + starcal_catalog_pair).
  * @param out       output pairs; may be NULL only if capacity is 0.

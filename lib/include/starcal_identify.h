@@ -272,13 +272,15 @@ typedef struct starcal_identify {
     double vis_bw;                         /**< bucket width [px] */
     /* fourth-star test of a spot triangle's candidates (docs/identify.md, step 3) */
     double pyr_win[STARCAL_MAX_IDENTIFY_SPOTS][6]; /**< per other spot D: cosine windows
-                                    (lo, hi) of its separations from P, A and B, sorted by
-                                    the P window's lo */
+                                    (lo, hi) of its separations from the vertices pyr_vtx,
+                                    sorted by the first window's lo */
     uint32_t n_pyr;                        /**< entries of pyr_win */
-    double pyr_radius_rad;                 /**< largest P-window separation [rad] */
-    double pyr_wmax;                       /**< widest P window (in cosine) */
+    uint8_t pyr_vtx[3];                    /**< triangle vertex (0 = P, 1 = A, 2 = B) of
+                                    each pyr_win window pair; the first is the cone's centre */
+    double pyr_radius_rad;                 /**< largest first-window separation [rad] */
+    double pyr_wmax;                       /**< widest first window (in cosine) */
     uint8_t pyr_hit[STARCAL_MAX_IDENTIFY_SPOTS]; /**< per pyr_win entry: a star found */
-    uint16_t pyr_cone[STARCAL_MAX_IDENTIFY_FIELD]; /**< stars around the pivot star */
+    uint16_t pyr_cone[STARCAL_MAX_IDENTIFY_FIELD]; /**< stars around the centre vertex */
     uint8_t cand_key[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< photometric disagreement of
                                     each candidate, in 1/16 of the tolerance (order key) */
     uint16_t cand_order[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< candidates, best key first */

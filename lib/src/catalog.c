@@ -594,6 +594,27 @@ starcal_status_t starcal_catalog_pair(const starcal_catalog_t *cat, uint32_t k,
     return STARCAL_OK;
 }
 
+starcal_status_t starcal_catalog_pair_block(const starcal_catalog_t *cat, uint32_t first,
+                                           uint32_t n, starcal_catalog_pair_t *out)
+{
+    const starcal_status_t st = check_cat(cat);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (out == NULL && n > 0u) {
+        return STARCAL_ERR_NULL;
+    }
+    if (first > cat->pair_count || n > cat->pair_count - first) {
+        return STARCAL_ERR_RANGE;
+    }
+    const uint8_t *p = cat->blob + cat->off_pairs + (size_t)first * STARCAL_CATALOG_PAIR_SIZE;
+    for (uint32_t i = 0; i < n; ++i, p += STARCAL_CATALOG_PAIR_SIZE) {
+        out[i].a = rd16(p);
+        out[i].b = rd16(p + 2);
+    }
+    return STARCAL_OK;
+}
+
 starcal_status_t starcal_catalog_pairs(const starcal_catalog_t *cat, double min_rad,
                                        double max_rad, starcal_catalog_pair_t *out,
                                        size_t capacity, size_t *n_found)

@@ -157,14 +157,19 @@ static starcal_status_t cat_pairs(const void *user, double lo_rad, double hi_rad
         return st;
     }
     const size_t m = (count < cap) ? count : cap;
-    for (size_t i = 0; i < m; ++i) {
-        starcal_catalog_pair_t p;
-        const starcal_status_t sp = starcal_catalog_pair(cat, first + (uint32_t)i, &p, NULL);
+    // In blocks through a small buffer (starcal_catalog_pair_t and starcal_identify_pair_t
+    // are distinct types of the same two fields).
+    starcal_catalog_pair_t blk[64];
+    for (size_t i = 0; i < m; i += 64u) {
+        const uint32_t nb = (uint32_t)((m - i < 64u) ? m - i : 64u);
+        const starcal_status_t sp = starcal_catalog_pair_block(cat, first + (uint32_t)i, nb, blk);
         if (sp != STARCAL_OK) {
             return sp;
         }
-        out[i].a = p.a;
-        out[i].b = p.b;
+        for (uint32_t j = 0; j < nb; ++j) {
+            out[i + j].a = blk[j].a;
+            out[i + j].b = blk[j].b;
+        }
     }
     *n = m;
     return (count > cap) ? STARCAL_ERR_CAPACITY : STARCAL_OK;
@@ -1540,10 +1545,8 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
             }
             double ux[3];
             double uy[3];
-            *st = ctx->sky.star(ctx->sky.user, x, ux);
-            if (*st == STARCAL_OK) {
-                *st = ctx->sky.star(ctx->sky.user, y, uy);
-            }
+            int have_ux = 0; // x's vector only for the handedness of a closing partner
+            *st = ctx->sky.star(ctx->sky.user, y, uy);
             if (*st != STARCAL_OK) {
                 break;
             }
@@ -1561,6 +1564,13 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
                 const double c = starcal_v3_dot(uy, uz);
                 if (c < c_lo || c > c_hi) {
                     continue;
+                }
+                if (!have_ux) {
+                    *st = ctx->sky.star(ctx->sky.user, x, ux);
+                    if (*st != STARCAL_OK) {
+                        break;
+                    }
+                    have_ux = 1;
                 }
                 if (((triple_product(ux, uy, uz) > 0.0) ? 1 : -1) != sign) {
                     continue;
@@ -1670,35 +1680,50 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
                       const starcal_identify_spot_ws_t *const v[3])
 {
     uint32_t n = 0;
-    double radius = 0.0;
-    double wmax = 0.0;
+    double radius[3] = {0.0, 0.0, 0.0};
     for (uint32_t i = 0; i < ctx->n_work; ++i) {
         if (i == tri[0] || i == tri[1] || i == tri[2]) {
             continue;
         }
         const double *sd = ctx->spots[ctx->order[i]].s_s;
-        double w[6];
         for (int k = 0; k < 3; ++k) {
             const double th = starcal_v3_angle(v[k]->s_s, sd);
             const double hi = hi_of(ctx, th);
-            w[2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
-            w[2 * k + 1] = starcal_cos(lo_of(ctx, th));
-            if (k == 0) {
-                radius = (hi > radius) ? hi : radius;
-                wmax = (w[1] - w[0] > wmax) ? w[1] - w[0] : wmax;
-            }
+            ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
+            ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th));
+            radius[k] = (hi > radius[k]) ? hi : radius[k];
         }
-        // Insertion sort by the P window's lo (at most STARCAL_MAX_IDENTIFY_SPOTS entries).
-        uint32_t p = n;
+        ++n;
+    }
+    // The cone goes around the vertex whose farthest spot is nearest (fewest stars).
+    int c = 0;
+    for (int k = 1; k < 3; ++k) {
+        if (radius[k] < radius[c]) {
+            c = k;
+        }
+    }
+    ctx->pyr_vtx[0] = (uint8_t)c;
+    ctx->pyr_vtx[1] = (uint8_t)((c + 1) % 3);
+    ctx->pyr_vtx[2] = (uint8_t)((c + 2) % 3);
+    // Windows reordered to (centre, next, next), then by the centre window's lo
+    // (insertion sort of at most STARCAL_MAX_IDENTIFY_SPOTS entries).
+    double wmax = 0.0;
+    for (uint32_t e = 0; e < n; ++e) {
+        double w[6];
+        for (int k = 0; k < 3; ++k) {
+            w[2 * k] = ctx->pyr_win[e][2 * ctx->pyr_vtx[k]];
+            w[2 * k + 1] = ctx->pyr_win[e][2 * ctx->pyr_vtx[k] + 1];
+        }
+        wmax = (w[1] - w[0] > wmax) ? w[1] - w[0] : wmax;
+        uint32_t p = e;
         while (p > 0 && ctx->pyr_win[p - 1][0] > w[0]) {
             memcpy(ctx->pyr_win[p], ctx->pyr_win[p - 1], sizeof ctx->pyr_win[p]);
             --p;
         }
         memcpy(ctx->pyr_win[p], w, sizeof w);
-        ++n;
     }
     ctx->n_pyr = n;
-    ctx->pyr_radius_rad = (radius < STARCAL_PI) ? radius : STARCAL_PI;
+    ctx->pyr_radius_rad = (radius[c] < STARCAL_PI) ? radius[c] : STARCAL_PI;
     ctx->pyr_wmax = wmax;
 }
 
@@ -1713,9 +1738,9 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
     if (ctx->n_pyr < need) {
         return 0;
     }
-    double u[3][3];
+    double u[3][3]; // the candidate's stars in pyr_win's order (centre first)
     for (int k = 0; k < 3; ++k) {
-        *st = ctx->sky.star(ctx->sky.user, c3[k], u[k]);
+        *st = ctx->sky.star(ctx->sky.user, c3[ctx->pyr_vtx[k]], u[k]);
         if (*st != STARCAL_OK) {
             return -1;
         }
