@@ -125,6 +125,14 @@ static void test_bad_arguments(void **state)
     starcal_catalog_info_t info;
     assert_int_equal(starcal_catalog_info(&g_cat, &info), STARCAL_OK);
     assert_int_equal(starcal_catalog_pair(&g_cat, info.pair_count, &p, NULL), STARCAL_ERR_RANGE);
+    starcal_catalog_pair_t blk[2];
+    assert_int_equal(starcal_catalog_pair_block(&g_cat, info.pair_count - 1u, 2, blk),
+                     STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_catalog_pair_block(&g_cat, info.pair_count + 1u, 0, blk),
+                     STARCAL_ERR_RANGE);
+    assert_int_equal(starcal_catalog_pair_block(&g_cat, 0, 1, NULL), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_catalog_pair_block(&g_cat, info.pair_count, 0, NULL), STARCAL_OK);
+    assert_int_equal(starcal_catalog_pair_block(NULL, 0, 1, blk), STARCAL_ERR_NULL);
 }
 
 static void test_every_byte_corruption_detected(void **state)
@@ -291,6 +299,19 @@ static void test_pairs_equal_brute_force(void **state)
         assert_true(p.a < p.b && p.b < n);
         assert_true(cd <= prev);
         prev = cd;
+    }
+    // starcal_catalog_pair_block: the same records as starcal_catalog_pair, in runs of
+    // varying length and offset covering the whole index.
+    for (uint32_t k = 0, len = 1; k < info.pair_count; k += len, len = len % 61u + 1u) {
+        starcal_catalog_pair_t blk[61];
+        const uint32_t nb = (len < info.pair_count - k) ? len : info.pair_count - k;
+        assert_int_equal(starcal_catalog_pair_block(&g_cat, k, nb, blk), STARCAL_OK);
+        for (uint32_t j = 0; j < nb; ++j) {
+            starcal_catalog_pair_t p;
+            assert_int_equal(starcal_catalog_pair(&g_cat, k + j, &p, NULL), STARCAL_OK);
+            assert_int_equal(blk[j].a, p.a);
+            assert_int_equal(blk[j].b, p.b);
+        }
     }
     sc_rng_t rng = {0x9E3779B97F4A7C15ull};
     for (int c = 0; c < N_PAIR_CASES; ++c) {

@@ -1007,6 +1007,117 @@ static void test_loo_linear_vs_refit(void **state)
     assert_true(med_lam <= LOO_TYPICAL_REL);
 }
 
+// ---- fourth-star test and candidate order -------------------------------------------------
+
+#define FOURTH_FRAMES 10
+#define FOURTH_TRIANGLES 6       // true-star triangles tested per frame
+#define FOURTH_MISS_MAX 0.005    // true pairs outside their window (3-sigma noise term)
+#define FOURTH_BUCKET_PER_TRI 2  // candidates sharing the correct one's key bucket
+
+// The conservative claim of the fourth-star test (docs/identify.md, step 3): with the
+// correct candidate of a triangle of true stars, every other spot of a true star is a hit
+// (its pair windows hold the true separations under the uncalibrated camera: f +1 %,
+// principal point 20 px, 5 px distortion), so the test never drops a candidate the
+// acceptance could need; and the photometric order puts the correct candidate in the
+// first key bucket (this sky's fluxes follow the magnitudes exactly).
+static void test_fourth_star_and_candidate_order(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x4A5u};
+    uint32_t tested = 0;
+    uint32_t others = 0;
+    uint32_t missed = 0;
+    uint32_t first_bucket = 0;
+    uint32_t all_cands = 0;
+    for (int fr = 0; fr < FOURTH_FRAMES; ++fr) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+        assert_int_equal(prepare_spots(&g_ctx, g_frame.spot, g_frame.n), STARCAL_OK);
+        const uint32_t m = (g_ctx.n_work < g_ctx.cfg.max_lis_spots) ? g_ctx.n_work
+                                                                     : g_ctx.cfg.max_lis_spots;
+        const uint32_t n_tri = rank_triangles(&g_ctx, m);
+        int done = 0;
+        for (uint32_t it = 0; it < n_tri && done < FOURTH_TRIANGLES; ++it) {
+            const uint32_t t = next_triangle(&g_ctx, n_tri);
+            const uint32_t tri[3] = {g_ctx.tri[t][0], g_ctx.tri[t][1], g_ctx.tri[t][2]};
+            int truth3[3];
+            for (int v = 0; v < 3; ++v) {
+                truth3[v] = g_frame.truth[g_ctx.order[tri[v]]];
+            }
+            if (truth3[0] < 0 || truth3[1] < 0 || truth3[2] < 0) {
+                continue;
+            }
+            const double side[3] = {g_ctx.lis_ang[tri[1]][tri[2]], g_ctx.lis_ang[tri[0]][tri[2]],
+                                    g_ctx.lis_ang[tri[0]][tri[1]]};
+            int pv = 0;
+            for (int i = 1; i < 3; ++i) {
+                pv = (side[i] > side[pv]) ? i : pv;
+            }
+            const int vo[3] = {pv, (pv + 1) % 3, (pv + 2) % 3};
+            const starcal_identify_spot_ws_t *const sv[3] = {
+                &g_ctx.spots[g_ctx.order[tri[vo[0]]]], &g_ctx.spots[g_ctx.order[tri[vo[1]]]],
+                &g_ctx.spots[g_ctx.order[tri[vo[2]]]]};
+            starcal_status_t st = STARCAL_OK;
+            const int nc = triangle_candidates(&g_ctx, sv[0]->s_s, sv[1]->s_s, sv[2]->s_s, &st);
+            assert_int_equal(st, STARCAL_OK);
+            if (nc <= 0) {
+                continue; // skipped triangle (flat, over capacity)
+            }
+            const uint16_t c3[3] = {(uint16_t)truth3[vo[0]], (uint16_t)truth3[vo[1]],
+                                    (uint16_t)truth3[vo[2]]};
+            int ci = -1;
+            for (int c = 0; c < nc; ++c) {
+                if (g_ctx.cand[c][0] == c3[0] && g_ctx.cand[c][1] == c3[1] &&
+                    g_ctx.cand[c][2] == c3[2]) {
+                    ci = c;
+                }
+            }
+            assert_true(ci >= 0); // the triangle windows hold the correct candidate
+            const uint32_t tri_pab[3] = {tri[vo[0]], tri[vo[1]], tri[vo[2]]};
+            pyr_setup(&g_ctx, tri_pab, sv);
+            uint32_t n_other = 0;
+            for (uint32_t i = 0; i < g_ctx.n_work; ++i) {
+                const int tr = g_frame.truth[g_ctx.order[i]];
+                n_other += (i != tri[0] && i != tri[1] && i != tri[2] && tr >= 0) ? 1u : 0u;
+            }
+            // The largest `need` it passes = its hit count.
+            uint32_t hits = 0;
+            while (hits < g_ctx.n_pyr && pyr_pass(&g_ctx, c3, hits + 1u, &st) == 1) {
+                ++hits;
+            }
+            assert_int_equal(st, STARCAL_OK);
+            assert_true(hits >= g_ctx.cfg.min_matches - 3u || n_other < g_ctx.cfg.min_matches - 3u);
+            assert_true(hits >= n_other - (n_other > 0u ? 1u : 0u)); // at most one miss each
+            others += n_other;
+            missed += (hits < n_other) ? n_other - hits : 0u;
+            assert_true(order_candidates(&g_ctx, sv, (uint32_t)nc, &st));
+            assert_int_equal(st, STARCAL_OK);
+            for (int k = 1; k < nc; ++k) {
+                assert_true(g_ctx.cand_key[g_ctx.cand_order[k - 1]] <=
+                            g_ctx.cand_key[g_ctx.cand_order[k]]);
+            }
+            assert_int_equal(g_ctx.cand_key[ci], 0);
+            for (int c = 0; c < nc; ++c) {
+                first_bucket += (g_ctx.cand_key[c] == 0) ? 1u : 0u;
+            }
+            all_cands += (uint32_t)nc;
+            ++tested;
+            ++done;
+        }
+    }
+    print_message("fourth-star test: %u true triangles, %u other true spots, %u not hit; "
+                  "%u of %u candidates in the correct one's key bucket\n",
+                  (unsigned)tested, (unsigned)others, (unsigned)missed,
+                  (unsigned)first_bucket, (unsigned)all_cands);
+    assert_true(tested >= FOURTH_FRAMES);
+    assert_true((double)missed <= FOURTH_MISS_MAX * (double)others);
+    assert_true(first_bucket <= FOURTH_BUCKET_PER_TRI * tested); // the key separates
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1018,6 +1129,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_default_tolerances_follow_sensor),
         cmocka_unit_test(test_loo_linear_vs_refit),
+        cmocka_unit_test(test_fourth_star_and_candidate_order),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
