@@ -166,6 +166,7 @@ static starcal_status_t cat_pairs(const void *user, double lo_rad, double hi_rad
         if (sp != STARCAL_OK) {
             return sp;
         }
+        // cppcheck-suppress knownConditionTrueFalse ; nb >= 1 here (i < m)
         for (uint32_t j = 0; j < nb; ++j) {
             out[i + j].a = blk[j].a;
             out[i + j].b = blk[j].b;
@@ -650,7 +651,7 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
             const double w0 = wgt * jac[0][i];
             const double w1 = wgt * jac[1][i];
             g[i] += w0 * e[0] + w1 * e[1];
-            double *row = &hm[i * NPAR];
+            double *row = &hm[(size_t)i * NPAR];
             if (mask == FIT_ALL) {
                 for (int j = 0; j <= i; ++j) {
                     row[j] += w0 * jac[0][j] + w1 * jac[1][j];
@@ -1686,7 +1687,7 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
             continue;
         }
         const double *sd = ctx->spots[ctx->order[i]].s_s;
-        for (int k = 0; k < 3; ++k) {
+        for (size_t k = 0; k < 3; ++k) {
             const double th = starcal_v3_angle(v[k]->s_s, sd);
             const double hi = hi_of(ctx, th);
             ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
@@ -1710,9 +1711,10 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
     double wmax = 0.0;
     for (uint32_t e = 0; e < n; ++e) {
         double w[6];
-        for (int k = 0; k < 3; ++k) {
-            w[2 * k] = ctx->pyr_win[e][2 * ctx->pyr_vtx[k]];
-            w[2 * k + 1] = ctx->pyr_win[e][2 * ctx->pyr_vtx[k] + 1];
+        for (size_t k = 0; k < 3; ++k) {
+            const size_t src = 2u * (size_t)ctx->pyr_vtx[k];
+            w[2 * k] = ctx->pyr_win[e][src];
+            w[2 * k + 1] = ctx->pyr_win[e][src + 1];
         }
         wmax = (w[1] - w[0] > wmax) ? w[1] - w[0] : wmax;
         uint32_t p = e;
@@ -1759,6 +1761,7 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
     memset(ctx->pyr_hit, 0, ctx->n_pyr);
     uint32_t hits = 0;
     double(*win)[6] = ctx->pyr_win;
+    // cppcheck-suppress knownConditionTrueFalse ; n set by the sky.cone callback
     for (size_t i = 0; i < n; ++i) {
         const uint16_t w = ctx->pyr_cone[i];
         if (w == c3[0] || w == c3[1] || w == c3[2] || w >= ctx->sky.n_stars) {
