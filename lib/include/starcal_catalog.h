@@ -190,6 +190,18 @@ STARCAL_WUR starcal_status_t starcal_catalog_pair(const starcal_catalog_t *cat, 
                                                  double *cos_angle);
 
 /**
+ * @brief Direct read-only view of the star records' unit vectors, for hot loops that
+ * cannot afford a call per star: star i's u_I is the three little-endian IEEE 754
+ * doubles (x, y, z) at units + i * stride (the blob's own bytes; decode with any
+ * alignment, e.g. byte by byte). Valid while the catalogue's blob is.
+ * @param units   output: address of star 0's x; not NULL.
+ * @param stride  output: bytes between consecutive stars; not NULL.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT. Re-entrant.
+ */
+STARCAL_WUR starcal_status_t starcal_catalog_star_view(const starcal_catalog_t *cat,
+                                                      const uint8_t **units, size_t *stride);
+
+/**
  * @brief Pairs first .. first+n-1 of the pair index (ascending angle) into a caller
  * buffer: starcal_catalog_pair for a run of indices, without the per-pair call.
  * @param first  index of the first pair; first + n <= pair_count.

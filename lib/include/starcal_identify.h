@@ -85,8 +85,9 @@ typedef struct starcal_identify_pair {
 /**
  * The catalogue as identification sees it: three read-only queries on an opaque object
  * (normally a starcal_catalog_t, through starcal_identify_sky_from_catalog when the
- * catalogue module is linked; tests may supply their own). Every function must be
- * re-entrant, must not allocate, and must return STARCAL_OK or a negative status.
+ * catalogue module is linked; tests may supply their own: zero the struct first, so
+ * that the optional fields are off). Every function must be re-entrant, must not
+ * allocate, and must return STARCAL_OK or a negative status.
  */
 typedef struct starcal_identify_sky {
     const void *user;     /**< passed unchanged to each query */
@@ -94,6 +95,11 @@ typedef struct starcal_identify_sky {
     double max_pair_rad;  /**< largest separation the pair query covers [rad], > 0 */
     /** Unit vector u_I of star idx (idx < n_stars). */
     starcal_status_t (*star)(const void *user, uint16_t idx, double u_i[3]);
+    /** Optional (NULL: star() is used): the same unit vectors as three little-endian
+     * IEEE 754 doubles at units + idx * unit_stride, read directly in the hot loops
+     * (starcal_identify_sky_from_catalog sets it from starcal_catalog_star_view). */
+    const uint8_t *units;
+    size_t unit_stride;    /**< bytes between consecutive stars in units */
     /** Magnitude of star idx (for the photometric check); NULL: no magnitudes, the
      * check is off. */
     starcal_status_t (*mag)(const void *user, uint16_t idx, float *mag);

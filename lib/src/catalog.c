@@ -1,5 +1,6 @@
 // Onboard star catalogue: validation and in-place reading of the blob described in
 // starcal_catalog_format.h; star lookup, cone search (sky cells), pair search (k-vector).
+#include "le_bytes.h"
 #include "starcal_catalog.h"
 #include "starcal_math.h"
 
@@ -19,23 +20,17 @@ static const double k_unit_tol = 1e-12;
 
 static uint16_t rd16(const uint8_t *p)
 {
-    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+    return starcal_le16(p);
 }
 
 static uint32_t rd32(const uint8_t *p)
 {
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-           ((uint32_t)p[3] << 24);
+    return starcal_le32(p);
 }
 
 static double rd64(const uint8_t *p)
 {
-    const uint64_t lo = rd32(p);
-    const uint64_t hi = rd32(p + 4);
-    const uint64_t bits = lo | (hi << 32);
-    double d;
-    memcpy(&d, &bits, sizeof d);
-    return d;
+    return starcal_le64_double(p);
 }
 
 // ---- CRC-32 ----------------------------------------------------------------------------
@@ -591,6 +586,21 @@ starcal_status_t starcal_catalog_pair(const starcal_catalog_t *cat, uint32_t k,
     if (cos_angle != NULL) {
         *cos_angle = pair_dot(cat, k);
     }
+    return STARCAL_OK;
+}
+
+starcal_status_t starcal_catalog_star_view(const starcal_catalog_t *cat, const uint8_t **units,
+                                          size_t *stride)
+{
+    const starcal_status_t st = check_cat(cat);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (units == NULL || stride == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    *units = cat->blob + cat->off_stars + STARCAL_CATALOG_STAR_OFF_X;
+    *stride = STARCAL_CATALOG_STAR_SIZE;
     return STARCAL_OK;
 }
 

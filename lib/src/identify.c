@@ -7,6 +7,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "le_bytes.h"
 #include "starcal_attitude.h"
 #include "starcal_math.h"
 
@@ -186,6 +187,21 @@ static starcal_status_t cat_cone(const void *user, const double dir_i[3], double
     return st;
 }
 
+// Unit vector of star idx (< n_stars): from the direct view when the sky has one (three
+// little-endian doubles, the same values star() returns), else through star().
+static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t idx,
+                                        double u[3])
+{
+    if (ctx->sky.units != NULL) {
+        const uint8_t *p = ctx->sky.units + (size_t)idx * ctx->sky.unit_stride;
+        u[0] = starcal_le64_double(p);
+        u[1] = starcal_le64_double(p + 8);
+        u[2] = starcal_le64_double(p + 16);
+        return STARCAL_OK;
+    }
+    return ctx->sky.star(ctx->sky.user, idx, u);
+}
+
 starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
                                                    const starcal_catalog_t *cat)
 {
@@ -203,6 +219,14 @@ starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
     sky->user = cat;
     sky->n_stars = info.star_count;
     sky->max_pair_rad = info.max_pair_angle_rad;
+    sky->units = NULL;
+    sky->unit_stride = 0;
+    const uint8_t *units = NULL;
+    size_t stride = 0;
+    if (starcal_catalog_star_view(cat, &units, &stride) == STARCAL_OK) {
+        sky->units = units;
+        sky->unit_stride = stride;
+    }
     sky->star = cat_star;
     sky->mag = cat_mag;
     sky->pairs = cat_pairs;
@@ -231,6 +255,9 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     }
     if (sky->n_stars > STARCAL_MAX_IDENTIFY_STARS) {
         return STARCAL_ERR_CAPACITY;
+    }
+    if (sky->units != NULL && sky->unit_stride < 3u * sizeof(double)) {
+        return STARCAL_ERR_CONFIG;
     }
     const starcal_camera_t *cam = &cfg->camera;
     starcal_camera_t check;
@@ -959,7 +986,7 @@ static starcal_status_t load_field(starcal_identify_t *ctx, const double q_si[4]
         if (ctx->field_idx[i] >= ctx->sky.n_stars) {
             continue;
         }
-        st = ctx->sky.star(ctx->sky.user, ctx->field_idx[i], f->r_i);
+        st = sky_unit(ctx, ctx->field_idx[i], f->r_i);
         if (st != STARCAL_OK) {
             return st;
         }
@@ -1547,7 +1574,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
             double ux[3];
             double uy[3];
             int have_ux = 0; // x's vector only for the handedness of a closing partner
-            *st = ctx->sky.star(ctx->sky.user, y, uy);
+            *st = sky_unit(ctx, y, uy);
             if (*st != STARCAL_OK) {
                 break;
             }
@@ -1558,7 +1585,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
                     continue;
                 }
                 double uz[3];
-                *st = ctx->sky.star(ctx->sky.user, z, uz);
+                *st = sky_unit(ctx, z, uz);
                 if (*st != STARCAL_OK) {
                     break;
                 }
@@ -1567,7 +1594,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
                     continue;
                 }
                 if (!have_ux) {
-                    *st = ctx->sky.star(ctx->sky.user, x, ux);
+                    *st = sky_unit(ctx, x, ux);
                     if (*st != STARCAL_OK) {
                         break;
                     }
@@ -1742,7 +1769,7 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
     }
     double u[3][3]; // the candidate's stars in pyr_win's order (centre first)
     for (int k = 0; k < 3; ++k) {
-        *st = ctx->sky.star(ctx->sky.user, c3[ctx->pyr_vtx[k]], u[k]);
+        *st = sky_unit(ctx, c3[ctx->pyr_vtx[k]], u[k]);
         if (*st != STARCAL_OK) {
             return -1;
         }
@@ -1768,7 +1795,7 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
             continue;
         }
         double uw[3];
-        *st = ctx->sky.star(ctx->sky.user, w, uw);
+        *st = sky_unit(ctx, w, uw);
         if (*st != STARCAL_OK) {
             return -1;
         }
@@ -1826,7 +1853,7 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
     starcal_attitude_obs_t obs[3];
     for (int v = 0; v < 3; ++v) {
         memcpy(obs[v].b_s, sv[v]->s_s, sizeof obs[v].b_s);
-        *st = ctx->sky.star(ctx->sky.user, c3[v], obs[v].r_i);
+        *st = sky_unit(ctx, c3[v], obs[v].r_i);
         if (*st != STARCAL_OK) {
             return -1;
         }

@@ -80,6 +80,26 @@ static void test_init_and_info(void **state)
         assert_true(s.mag >= prev && s.mag <= 3.0005f);
         prev = s.mag;
     }
+    // The direct view holds the same unit vectors, bit for bit.
+    const uint8_t *units = NULL;
+    size_t stride = 0;
+    assert_int_equal(starcal_catalog_star_view(&g_cat, &units, &stride), STARCAL_OK);
+    assert_true(units != NULL && stride >= 24u);
+    for (uint32_t i = 0; i < info.star_count; ++i) {
+        double u[3];
+        assert_int_equal(starcal_catalog_unit(&g_cat, (uint16_t)i, u), STARCAL_OK);
+        for (int k = 0; k < 3; ++k) {
+            uint64_t bits = 0;
+            for (int b = 7; b >= 0; --b) {
+                bits = (bits << 8) | units[(size_t)i * stride + (size_t)(8 * k + b)];
+            }
+            double d;
+            memcpy(&d, &bits, sizeof d);
+            assert_true(d == u[k]);
+        }
+    }
+    assert_int_equal(starcal_catalog_star_view(&g_cat, NULL, &stride), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_catalog_star_view(&g_cat, &units, NULL), STARCAL_ERR_NULL);
     // Index 0 is Sirius (HIP 32349), the brightest star.
     starcal_catalog_star_t s0;
     assert_int_equal(starcal_catalog_star(&g_cat, 0, &s0), STARCAL_OK);

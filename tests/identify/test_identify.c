@@ -224,6 +224,7 @@ static void build_sky(void)
 static starcal_identify_sky_t sky_view(void)
 {
     starcal_identify_sky_t s;
+    memset(&s, 0, sizeof s); // no direct unit view: every star through sky_star
     s.user = &g_sky;
     s.n_stars = g_sky.n;
     s.max_pair_rad = SKY_MAX_PAIR_RAD;
@@ -713,6 +714,13 @@ static void test_bad_inputs(void **state)
     assert_int_equal(starcal_identify_init(NULL, &cfg, &sky), STARCAL_ERR_NULL);
     assert_int_equal(starcal_identify_init(&g_ctx, NULL, &sky), STARCAL_ERR_NULL);
     assert_int_equal(starcal_identify_init(&g_ctx, &cfg, NULL), STARCAL_ERR_NULL);
+    {
+        starcal_identify_sky_t short_stride = sky;
+        static const uint8_t one_star[24] = {0};
+        short_stride.units = one_star;
+        short_stride.unit_stride = 16; // less than three doubles
+        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &short_stride), STARCAL_ERR_CONFIG);
+    }
     // A failed init leaves the context unusable.
     assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, 3, &g_res),
                      STARCAL_ERR_NOT_INIT);
@@ -1007,6 +1015,68 @@ static void test_loo_linear_vs_refit(void **state)
     assert_true(med_lam <= LOO_TYPICAL_REL);
 }
 
+// ---- the sky's direct unit-vector view ------------------------------------------------------
+
+#define VIEW_STRIDE 32u // as the catalogue blob's star records
+#define VIEW_FRAMES 6
+
+static uint8_t g_units[SKY_STARS * VIEW_STRIDE];
+static frame_t g_view_frames[VIEW_FRAMES];
+static starcal_identify_result_t g_view_res[VIEW_FRAMES];
+
+// The same identifications with the unit vectors read from a little-endian byte view
+// (starcal_identify_sky_t.units, as starcal_identify_sky_from_catalog sets it) as through
+// the star() callback: star for star, attitude bit for bit.
+static void test_direct_unit_view(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x7E3u};
+    for (int t = 0; t < VIEW_FRAMES; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_view_frames[t]);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
+                                                        g_view_frames[t].n, &g_view_res[t]),
+                         STARCAL_OK);
+    }
+    for (uint32_t i = 0; i < g_sky.n; ++i) {
+        for (int k = 0; k < 3; ++k) {
+            uint64_t bits;
+            memcpy(&bits, &g_sky.u[i][k], sizeof bits);
+            for (int b = 0; b < 8; ++b) {
+                g_units[i * VIEW_STRIDE + (uint32_t)(8 * k + b)] = (uint8_t)(bits >> (8 * b));
+            }
+        }
+    }
+    starcal_identify_sky_t sky = sky_view();
+    sky.units = g_units;
+    sky.unit_stride = VIEW_STRIDE;
+    starcal_identify_config_t cfg = g_ctx.cfg;
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    int solved = 0;
+    for (int t = 0; t < VIEW_FRAMES; ++t) {
+        const starcal_identify_result_t *a = &g_view_res[t];
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
+                                                        g_view_frames[t].n, &g_res),
+                         STARCAL_OK);
+        assert_int_equal(a->solved, g_res.solved);
+        assert_int_equal(a->n_matched, g_res.n_matched);
+        assert_int_equal(a->n_candidates, g_res.n_candidates);
+        for (size_t j = 0; j < g_view_frames[t].n; ++j) {
+            assert_int_equal(a->star_of_spot[j], g_res.star_of_spot[j]);
+        }
+        for (int k = 0; k < 4; ++k) {
+            assert_true(a->q_si[k] == g_res.q_si[k]);
+        }
+        solved += a->solved;
+    }
+    assert_true(solved >= VIEW_FRAMES / 2);
+    init_default(); // back to the callback-only view for the tests after this one
+}
+
 // ---- fourth-star test and candidate order -------------------------------------------------
 
 #define FOURTH_FRAMES 10
@@ -1130,6 +1200,7 @@ int main(void)
         cmocka_unit_test(test_default_tolerances_follow_sensor),
         cmocka_unit_test(test_loo_linear_vs_refit),
         cmocka_unit_test(test_fourth_star_and_candidate_order),
+        cmocka_unit_test(test_direct_unit_view),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
