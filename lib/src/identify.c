@@ -623,16 +623,11 @@ static int residual_jac(const starcal_identify_t *ctx, uint32_t k, double e[2],
     const starcal_identify_spot_ws_t *sp = &ctx->spots[f->spot];
     e[0] = sp->u_px - uv[0];
     e[1] = sp->v_px - uv[1];
-    double sk[3][3];
-    starcal_m3_skew(s, sk);
+    // -ds [s x], written out (the same sums as the product with the skew matrix).
     for (int a = 0; a < 2; ++a) {
-        for (int c = 0; c < 3; ++c) {
-            double v = 0.0;
-            for (int b = 0; b < 3; ++b) {
-                v -= ds[a][b] * sk[b][c];
-            }
-            jac[a][c] = v;
-        }
+        jac[a][0] = ds[a][2] * s[1] - ds[a][1] * s[2];
+        jac[a][1] = ds[a][0] * s[2] - ds[a][2] * s[0];
+        jac[a][2] = ds[a][1] * s[0] - ds[a][0] * s[1];
         for (int c = 0; c < 7; ++c) {
             jac[a][3 + c] = dp[a][c];
         }
