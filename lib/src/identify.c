@@ -1267,9 +1267,12 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     }
     // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
     // false spot on an undetected star's position) is not kept.
+    // Refitted only if it removed a match (else the fit above is the fit of these matches).
+    const uint32_t n_before = count_matches(ctx);
     *st = photometric_filter(ctx);
-    if (*st != STARCAL_OK || !enough(ctx, count_matches(ctx)) ||
-        !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+    const uint32_t n_after = count_matches(ctx);
+    if (*st != STARCAL_OK || !enough(ctx, n_after) ||
+        (n_after != n_before && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field))) {
         return 0;
     }
     // Every match on its own: leave-one-out prediction inside the chi-square gate. Once
