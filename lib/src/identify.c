@@ -1459,6 +1459,7 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
             for (uint32_t k = j + 1; k < m; ++k) {
                 ctx->tri_expect[n] = triangle_expect(ctx, i, j, k);
                 ctx->tri_used[n] = 0;
+                ctx->tri_deferred[n] = 0;
                 ctx->tri[n][0] = (uint8_t)i;
                 ctx->tri[n][1] = (uint8_t)j;
                 ctx->tri[n][2] = (uint8_t)k;
@@ -1908,6 +1909,10 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
         }
         for (uint32_t it = 0; it < ctx->cfg.max_triangles && it < n_tri; ++it) {
             const uint32_t t = next_triangle(ctx, n_tri);
+            if (pass == 1 && !ctx->tri_deferred[t]) {
+                continue; // nothing left of it for pass 1 (done, skipped or overflowing)
+            }
+            ctx->tri_deferred[t] = 0;
             const uint32_t tri[3] = {ctx->tri[t][0], ctx->tri[t][1], ctx->tri[t][2]};
             res->n_triangles++;
             const starcal_identify_spot_ws_t *s[3] = {&ctx->spots[ctx->order[tri[0]]],
@@ -1948,6 +1953,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
                 if (keyed && ((ctx->cand_key[c] <= LIS_PASS0_KEY) != (pass == 0))) {
                     if (pass == 0) {
                         deferred = 1;
+                        ctx->tri_deferred[t] = 1;
                         break; // sorted by key: the rest is for pass 1
                     }
                     continue; // verified in pass 0
