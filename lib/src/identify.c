@@ -187,6 +187,12 @@ static starcal_status_t cat_cone(const void *user, const double dir_i[3], double
     return st;
 }
 
+// starcal_v3_dot inlined for the join and fourth-star loops (same summation order).
+static inline double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
 // Unit vector of star idx (< n_stars): from the direct view when the sky has one (three
 // little-endian doubles, the same values star() returns), else through star().
 static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t idx,
@@ -1588,7 +1594,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
                 if (*st != STARCAL_OK) {
                     break;
                 }
-                const double c = starcal_v3_dot(uy, uz);
+                const double c = dot3(uy, uz);
                 if (c < c_lo || c > c_hi) {
                     continue;
                 }
@@ -1798,7 +1804,7 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
         if (*st != STARCAL_OK) {
             return -1;
         }
-        const double cx = starcal_v3_dot(u[0], uw);
+        const double cx = dot3(u[0], uw);
         // First window whose lo reaches cx - wmax (binary search; lo is sorted): no
         // earlier window can hold cx.
         uint32_t lo = 0;
@@ -1815,8 +1821,8 @@ static int pyr_pass(starcal_identify_t *ctx, const uint16_t c3[3], uint32_t need
             if (ctx->pyr_hit[d] || cx > win[d][1]) {
                 continue;
             }
-            const double cy = starcal_v3_dot(u[1], uw);
-            const double cz = starcal_v3_dot(u[2], uw);
+            const double cy = dot3(u[1], uw);
+            const double cz = dot3(u[2], uw);
             if (cy >= win[d][2] && cy <= win[d][3] && cz >= win[d][4] && cz <= win[d][5]) {
                 ctx->pyr_hit[d] = 1;
                 if (++hits >= need) {
