@@ -85,9 +85,8 @@ typedef struct starcal_identify_pair {
 /**
  * The catalogue as identification sees it: three read-only queries on an opaque object
  * (normally a starcal_catalog_t, through starcal_identify_sky_from_catalog when the
- * catalogue module is linked; tests may supply their own: zero the struct first, so
- * that the optional fields are off). Every function must be re-entrant, must not
- * allocate, and must return STARCAL_OK or a negative status.
+ * catalogue module is linked; tests may supply their own). Every function must be
+ * re-entrant, must not allocate, and must return STARCAL_OK or a negative status.
  */
 typedef struct starcal_identify_sky {
     const void *user;     /**< passed unchanged to each query */
@@ -95,11 +94,6 @@ typedef struct starcal_identify_sky {
     double max_pair_rad;  /**< largest separation the pair query covers [rad], > 0 */
     /** Unit vector u_I of star idx (idx < n_stars). */
     starcal_status_t (*star)(const void *user, uint16_t idx, double u_i[3]);
-    /** Optional (NULL: star() is used): the same unit vectors as three little-endian
-     * IEEE 754 doubles at units + idx * unit_stride, read directly in the hot loops
-     * (starcal_identify_sky_from_catalog sets it from starcal_catalog_star_view). */
-    const uint8_t *units;
-    size_t unit_stride;    /**< bytes between consecutive stars in units */
     /** Magnitude of star idx (for the photometric check); NULL: no magnitudes, the
      * check is off. */
     starcal_status_t (*mag)(const void *user, uint16_t idx, float *mag);
@@ -164,7 +158,8 @@ typedef struct starcal_identify_config {
     uint32_t max_candidates_per_triangle; /**< star triangles verified per spot triangle
                                     (more: the triangle is skipped as too ambiguous),
                                     [1, STARCAL_MAX_IDENTIFY_CANDIDATES]; default 512 */
-    uint32_t max_candidates;   /**< star triangles verified per call in all, >= 1;
+    uint32_t max_candidates;   /**< star triangles pre-checked (fourth-star test, then
+                                    verified if they pass) per call in all, >= 1;
                                     default 20000 */
 } starcal_identify_config_t;
 
@@ -191,8 +186,10 @@ typedef struct starcal_identify_result {
     double residual_rms_px;    /**< RMS residual of the matches after the local camera
                                     fit [px] */
     double nominal_rms_px;     /**< RMS residual with the nominal camera and q_si [px] */
-    uint32_t n_triangles;      /**< spot triangles tried */
-    uint32_t n_candidates;     /**< candidate star triangles considered */
+    uint32_t n_triangles;      /**< spot triangles taken (a triangle taken again by the
+                                    second lost-in-space pass counts again) */
+    uint32_t n_candidates;     /**< candidate star triangles looked at (the second pass
+                                    counts its own again) */
     uint32_t n_verified;       /**< of those, passed the fourth-star test and verified */
 } starcal_identify_result_t;
 
@@ -289,6 +286,12 @@ typedef struct starcal_identify {
     double pyr_wmax;                       /**< widest first window (in cosine) */
     uint8_t pyr_hit[STARCAL_MAX_IDENTIFY_SPOTS]; /**< per pyr_win entry: a star found */
     uint16_t pyr_cone[STARCAL_MAX_IDENTIFY_FIELD]; /**< stars around the centre vertex */
+    const uint8_t *units;                  /**< the catalogue's star records read in place
+                                    (starcal_catalog_star_view) when the sky is
+                                    starcal_identify_sky_from_catalog's, else NULL */
+    size_t unit_stride;                    /**< bytes between stars in units */
+    int32_t fit_converged;                 /**< the last local fit stopped by its step or
+                                    decrement test, not by its iteration cap */
     uint8_t cand_key[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< photometric disagreement of
                                     each candidate, in 1/16 of the tolerance (order key) */
     uint16_t cand_order[STARCAL_MAX_IDENTIFY_CANDIDATES]; /**< candidates, best key first */

@@ -193,13 +193,14 @@ static inline double dot3(const double a[3], const double b[3])
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-// Unit vector of star idx (< n_stars): from the direct view when the sky has one (three
-// little-endian doubles, the same values star() returns), else through star().
+// Unit vector of star idx (< n_stars): read in place from the catalogue blob when the sky
+// is starcal_identify_sky_from_catalog's (three little-endian doubles, the values star()
+// returns), else through star().
 static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t idx,
                                         double u[3])
 {
-    if (ctx->sky.units != NULL) {
-        const uint8_t *p = ctx->sky.units + (size_t)idx * ctx->sky.unit_stride;
+    if (ctx->units != NULL) {
+        const uint8_t *p = ctx->units + (size_t)idx * ctx->unit_stride;
         u[0] = starcal_le64_double(p);
         u[1] = starcal_le64_double(p + 8);
         u[2] = starcal_le64_double(p + 16);
@@ -225,14 +226,6 @@ starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
     sky->user = cat;
     sky->n_stars = info.star_count;
     sky->max_pair_rad = info.max_pair_angle_rad;
-    sky->units = NULL;
-    sky->unit_stride = 0;
-    const uint8_t *units = NULL;
-    size_t stride = 0;
-    if (starcal_catalog_star_view(cat, &units, &stride) == STARCAL_OK) {
-        sky->units = units;
-        sky->unit_stride = stride;
-    }
     sky->star = cat_star;
     sky->mag = cat_mag;
     sky->pairs = cat_pairs;
@@ -261,9 +254,6 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     }
     if (sky->n_stars > STARCAL_MAX_IDENTIFY_STARS) {
         return STARCAL_ERR_CAPACITY;
-    }
-    if (sky->units != NULL && sky->unit_stride < 3u * sizeof(double)) {
-        return STARCAL_ERR_CONFIG;
     }
     const starcal_camera_t *cam = &cfg->camera;
     starcal_camera_t check;
@@ -348,6 +338,16 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     }
     ctx->cfg = *cfg;
     ctx->sky = *sky;
+    // The catalogue's own sky: its unit vectors are read in place in the hot loops.
+    ctx->units = NULL;
+    ctx->unit_stride = 0;
+    if (sky->star == cat_star &&
+        starcal_catalog_star_view((const starcal_catalog_t *)sky->user, &ctx->units,
+                                  &ctx->unit_stride) != STARCAL_OK) {
+        ctx->units = NULL;
+        ctx->unit_stride = 0;
+    }
+    ctx->fit_converged = 0;
     for (uint32_t i = 0; i < STARCAL_MAX_IDENTIFY_STARS; ++i) {
         ctx->head[i] = NONE16;
     }
@@ -719,6 +719,7 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
 {
     double hm[NPAR * NPAR];
     double g[NPAR];
+    ctx->fit_converged = 0;
     for (int it = 0; it < FIT_MAX_IT; ++it) {
         if (normal_eq(ctx, mask, robust_px, skip, hm, g) < 2) {
             return 0;
@@ -754,6 +755,7 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
         }
         ctx->fit_cam.p = np;
         if (step < FIT_STEP_TOL || dec2 < FIT_DEC_TOL * FIT_DEC_TOL) {
+            ctx->fit_converged = 1;
             break;
         }
     }
@@ -1227,9 +1229,9 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
-    // (distortion still unfitted), twice. A round whose matching returns the matches it
-    // was fitted to ends the stage: the next fit would start at its own solution (one
-    // step below FIT_DEC_TOL) and predict the same matches.
+    // (distortion still unfitted), twice. A round whose fit converged and whose matching
+    // returns the matches it was fitted to ends the stage: the next fit would start at its
+    // own solution (one step below FIT_DEC_TOL) and predict the same matches.
     for (int pass = 0; pass < 2; ++pass) {
         snapshot_matches(ctx);
         if (!fit_model(ctx, FIT_ATT | FIT_F | FIT_PP, ctx->gate_mid_px, ctx->n_field)) {
@@ -1240,7 +1242,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         if (n < ctx->cfg.min_matches) {
             return 0;
         }
-        if (same_matches(ctx)) {
+        if (ctx->fit_converged && same_matches(ctx)) {
             break;
         }
     }
@@ -1250,7 +1252,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // true star falls outside the tight gate; the refit from the survivors brings it back
     // (hard10k: 12 of its 60 unsolved frames). Acceptance still needs enough() at the
     // last round and everything after it.
-    // From the second round on, a round that returns its own matches ends the stage
+    // From the second round on, a converged round that returns its own matches ends the stage
     // (as above; the first round changes the robust scale, so it does not count).
     for (int pass = 0; pass < 3; ++pass) {
         snapshot_matches(ctx);
@@ -1260,7 +1262,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         }
         predict_field(ctx, ctx->gate_tight_px);
         n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
-        const int last = (pass == 2) || (pass > 0 && same_matches(ctx));
+        const int last = (pass == 2) || (pass > 0 && ctx->fit_converged && same_matches(ctx));
         if (!last ? (n < 4u) : !enough(ctx, n)) {
             return 0;
         }
@@ -1273,12 +1275,14 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     }
     // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
     // false spot on an undetected star's position) is not kept.
-    // Refitted only if it removed a match (else the fit above is the fit of these matches).
+    // Refitted unless it removed nothing and the fit above converged (then that is the
+    // fit of these matches).
+    const int converged = ctx->fit_converged;
     const uint32_t n_before = count_matches(ctx);
     *st = photometric_filter(ctx);
     const uint32_t n_after = count_matches(ctx);
     if (*st != STARCAL_OK || !enough(ctx, n_after) ||
-        (n_after != n_before && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field))) {
+        ((n_after != n_before || !converged) && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field))) {
         return 0;
     }
     // Every match on its own: leave-one-out prediction inside the chi-square gate. Once

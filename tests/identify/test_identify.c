@@ -224,7 +224,7 @@ static void build_sky(void)
 static starcal_identify_sky_t sky_view(void)
 {
     starcal_identify_sky_t s;
-    memset(&s, 0, sizeof s); // no direct unit view: every star through sky_star
+    memset(&s, 0, sizeof s);
     s.user = &g_sky;
     s.n_stars = g_sky.n;
     s.max_pair_rad = SKY_MAX_PAIR_RAD;
@@ -714,13 +714,6 @@ static void test_bad_inputs(void **state)
     assert_int_equal(starcal_identify_init(NULL, &cfg, &sky), STARCAL_ERR_NULL);
     assert_int_equal(starcal_identify_init(&g_ctx, NULL, &sky), STARCAL_ERR_NULL);
     assert_int_equal(starcal_identify_init(&g_ctx, &cfg, NULL), STARCAL_ERR_NULL);
-    {
-        starcal_identify_sky_t short_stride = sky;
-        static const uint8_t one_star[24] = {0};
-        short_stride.units = one_star;
-        short_stride.unit_stride = 16; // less than three doubles
-        assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &short_stride), STARCAL_ERR_CONFIG);
-    }
     // A failed init leaves the context unusable.
     assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, 3, &g_res),
                      STARCAL_ERR_NOT_INIT);
@@ -1024,9 +1017,9 @@ static uint8_t g_units[SKY_STARS * VIEW_STRIDE];
 static frame_t g_view_frames[VIEW_FRAMES];
 static starcal_identify_result_t g_view_res[VIEW_FRAMES];
 
-// The same identifications with the unit vectors read from a little-endian byte view
-// (starcal_identify_sky_t.units, as starcal_identify_sky_from_catalog sets it) as through
-// the star() callback: star for star, attitude bit for bit.
+// The same identifications with the unit vectors read in place from little-endian
+// records (ctx->units, as init sets it for starcal_identify_sky_from_catalog's sky) as
+// through the star() callback: star for star, attitude bit for bit.
 static void test_direct_unit_view(void **state)
 {
     (void)state;
@@ -1051,11 +1044,11 @@ static void test_direct_unit_view(void **state)
             }
         }
     }
-    starcal_identify_sky_t sky = sky_view();
-    sky.units = g_units;
-    sky.unit_stride = VIEW_STRIDE;
-    starcal_identify_config_t cfg = g_ctx.cfg;
-    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    // The test sky is not the catalogue's, so init leaves the view off; switch it on by
+    // hand (white box) over the same vectors in the blob's encoding.
+    assert_true(g_ctx.units == NULL);
+    g_ctx.units = g_units;
+    g_ctx.unit_stride = VIEW_STRIDE;
     int solved = 0;
     for (int t = 0; t < VIEW_FRAMES; ++t) {
         const starcal_identify_result_t *a = &g_view_res[t];
