@@ -639,12 +639,10 @@ starcal_status_t starcal_catalog_pairs(const starcal_catalog_t *cat, double min_
     if (st != STARCAL_OK) {
         return st;
     }
-    const size_t n_copy = count < capacity ? count : capacity;
-    for (size_t i = 0; i < n_copy; ++i) {
-        const uint8_t *p =
-            cat->blob + cat->off_pairs + ((size_t)first + i) * STARCAL_CATALOG_PAIR_SIZE;
-        out[i].a = rd16(p);
-        out[i].b = rd16(p + 2);
+    const uint32_t n_copy = count < capacity ? count : (uint32_t)capacity;
+    const starcal_status_t sb = starcal_catalog_pair_block(cat, first, n_copy, out);
+    if (sb != STARCAL_OK) {
+        return sb;
     }
     *n_found = count;
     return count > capacity ? STARCAL_ERR_CAPACITY : STARCAL_OK;
