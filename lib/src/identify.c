@@ -196,17 +196,24 @@ static inline double dot3(const double a[3], const double b[3])
 // Unit vector of star idx (< n_stars): read in place from the catalogue blob when the sky
 // is starcal_identify_sky_from_catalog's (three little-endian doubles, the values star()
 // returns), else through star().
-static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t idx,
-                                        double u[3])
+// sky_unit_at takes the view as arguments, so that a loop can keep it in registers.
+static inline starcal_status_t sky_unit_at(const starcal_identify_t *ctx, const uint8_t *units,
+                                           size_t stride, uint16_t idx, double u[3])
 {
-    if (ctx->units != NULL) {
-        const uint8_t *p = ctx->units + (size_t)idx * ctx->unit_stride;
+    if (units != NULL) {
+        const uint8_t *p = units + (size_t)idx * stride;
         u[0] = starcal_le64_double(p);
         u[1] = starcal_le64_double(p + 8);
         u[2] = starcal_le64_double(p + 16);
         return STARCAL_OK;
     }
     return ctx->sky.star(ctx->sky.user, idx, u);
+}
+
+static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t idx,
+                                        double u[3])
+{
+    return sky_unit_at(ctx, ctx->units, ctx->unit_stride, idx, u);
 }
 
 starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
@@ -346,6 +353,13 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
                                   &ctx->unit_stride) != STARCAL_OK) {
         ctx->units = NULL;
         ctx->unit_stride = 0;
+    }
+    ctx->pairs_in_sky = 0;
+    starcal_catalog_info_t info;
+    if (sky->pairs == cat_pairs &&
+        starcal_catalog_info((const starcal_catalog_t *)sky->user, &info) == STARCAL_OK &&
+        info.star_count <= sky->n_stars) {
+        ctx->pairs_in_sky = 1;
     }
     ctx->fit_converged = 0;
     for (uint32_t i = 0; i < STARCAL_MAX_IDENTIFY_STARS; ++i) {
@@ -1498,6 +1512,87 @@ static uint32_t next_triangle(starcal_identify_t *ctx, uint32_t n)
     return best;
 }
 
+// Keeps the pairs of stars inside the sky (order kept) and returns their number: the join
+// below indexes by star without a test. The catalogue's own pairs are all inside (checked
+// by starcal_catalog_init); another sky's may hold anything.
+static size_t drop_foreign_pairs(const starcal_identify_t *ctx, starcal_identify_pair_t *p,
+                                 size_t n)
+{
+    if (ctx->pairs_in_sky) {
+        return n;
+    }
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+        if (p[i].a < ctx->sky.n_stars && p[i].b < ctx->sky.n_stars) {
+            p[m++] = p[i];
+        }
+    }
+    return m;
+}
+
+// The join's fixed terms: third-side window in cosine, handedness, candidate capacity.
+typedef struct {
+    double c_lo;
+    double c_hi;
+    int sign;
+    uint32_t cap;
+    uint32_t links;
+    uint32_t nc;
+} join_t;
+
+// Star pair (x, y) of the P-A window against the chain of x's P-B partners z: every z
+// whose separation from y lies in the A-B window with the triangle's handedness is a
+// candidate (x, y, z). Returns 0, 1 at the candidate capacity (overflow), 2 with *st set
+// on a catalogue error.
+static inline int join_probe(starcal_identify_t *ctx, join_t *j, uint16_t x, uint16_t y,
+                             starcal_status_t *st)
+{
+    const uint8_t *const units = ctx->units;
+    const size_t stride = ctx->unit_stride;
+    double ux[3];
+    double uy[3];
+    int have_ux = 0; // x's vector only for the handedness of a closing partner
+    *st = sky_unit_at(ctx, units, stride, y, uy);
+    if (*st != STARCAL_OK) {
+        return 2;
+    }
+    // The chain of x has at most 2 * n2 links: bounded.
+    uint16_t l = ctx->head[x];
+    for (uint32_t guard = 0; l != NONE16 && guard < j->links; ++guard, l = ctx->next[l]) {
+        const uint16_t z = ctx->partner[l];
+        if (z == y) {
+            continue;
+        }
+        double uz[3];
+        *st = sky_unit_at(ctx, units, stride, z, uz);
+        if (*st != STARCAL_OK) {
+            return 2;
+        }
+        const double c = dot3(uy, uz);
+        if (c < j->c_lo || c > j->c_hi) {
+            continue;
+        }
+        if (!have_ux) {
+            *st = sky_unit_at(ctx, units, stride, x, ux);
+            if (*st != STARCAL_OK) {
+                return 2;
+            }
+            have_ux = 1;
+        }
+        if (((triple_product(ux, uy, uz) > 0.0) ? 1 : -1) != j->sign) {
+            continue;
+        }
+        if (j->nc >= j->cap) {
+            return 1;
+        }
+        ctx->cand[j->nc][0] = x;
+        ctx->cand[j->nc][1] = y;
+        ctx->cand[j->nc][2] = z;
+        j->nc++;
+    }
+    return 0;
+}
+
 // Candidate star triangles for spot triangle (P, A, B) with P the vertex between the two
 // shorter sides. Returns the number of candidates written to ctx->cand, or -1 if the
 // triangle is unusable (index window over capacity, too ambiguous), or -2 with *st set on
@@ -1545,98 +1640,60 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     if (*st != STARCAL_OK) {
         return -2;
     }
-    n1 = (n1 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n1;
-    n2 = (n2 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n2;
-    // Join links: star x -> partners z with |x z| in the P-B window.
+    n1 = drop_foreign_pairs(ctx, ctx->pairs_ij,
+                            (n1 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n1);
+    n2 = drop_foreign_pairs(ctx, ctx->pairs_ik,
+                            (n2 > STARCAL_MAX_IDENTIFY_PAIRS) ? STARCAL_MAX_IDENTIFY_PAIRS : n2);
+    // Join links: star x -> partners z with |x z| in the P-B window (both orientations of
+    // every pair; head insertion, so a chain lists the latest pair first and its indices
+    // decrease).
+    uint16_t *const head = ctx->head;
+    uint16_t *const next = ctx->next;
+    uint16_t *const partner = ctx->partner;
+    const starcal_identify_pair_t *const pij = ctx->pairs_ij;
+    const starcal_identify_pair_t *const pik = ctx->pairs_ik;
     uint32_t links = 0;
     // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
     for (size_t i = 0; i < n2; ++i) {
-        const uint16_t ab[2] = {ctx->pairs_ik[i].a, ctx->pairs_ik[i].b};
-        if (ab[0] >= ctx->sky.n_stars || ab[1] >= ctx->sky.n_stars) {
-            continue;
+        const uint16_t a = pik[i].a;
+        const uint16_t b = pik[i].b;
+        partner[links] = b;
+        next[links] = head[a];
+        head[a] = (uint16_t)links;
+        partner[links + 1u] = a;
+        next[links + 1u] = head[b];
+        head[b] = (uint16_t)(links + 1u);
+        links += 2u;
+    }
+    join_t j;
+    j.c_lo = starcal_cos(hi_of(ctx, t_ab));
+    j.c_hi = starcal_cos(lo_of(ctx, t_ab));
+    j.sign = (tp > 0.0) ? 1 : -1;
+    j.cap = ctx->cfg.max_candidates_per_triangle;
+    j.links = links;
+    j.nc = 0;
+    int stop = 0; // 1: candidate capacity reached (overflow), 2: catalogue error
+    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
+    for (size_t i = 0; i < n1 && !stop; ++i) {
+        const uint16_t a = pij[i].a;
+        const uint16_t b = pij[i].b;
+        if (head[a] != NONE16) {
+            stop = join_probe(ctx, &j, a, b, st);
         }
-        for (int o = 0; o < 2; ++o) {
-            ctx->partner[links] = ab[1 - o];
-            ctx->next[links] = ctx->head[ab[o]];
-            ctx->head[ab[o]] = (uint16_t)links;
-            ++links;
+        if (!stop && head[b] != NONE16) {
+            stop = join_probe(ctx, &j, b, a, st);
         }
     }
-    const double c_lo = starcal_cos(hi_of(ctx, t_ab));
-    const double c_hi = starcal_cos(lo_of(ctx, t_ab));
-    const int sign = (tp > 0.0) ? 1 : -1;
-    const uint32_t cap = ctx->cfg.max_candidates_per_triangle;
-    int nc = 0;
-    int overflow = 0;
-    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
-    for (size_t i = 0; i < n1 && !overflow && *st == STARCAL_OK; ++i) {
-        for (int o = 0; o < 2 && !overflow; ++o) {
-            const uint16_t x = o ? ctx->pairs_ij[i].b : ctx->pairs_ij[i].a;
-            const uint16_t y = o ? ctx->pairs_ij[i].a : ctx->pairs_ij[i].b;
-            if (x >= ctx->sky.n_stars || y >= ctx->sky.n_stars) {
-                continue;
-            }
-            uint16_t l = ctx->head[x];
-            if (l == NONE16) {
-                continue;
-            }
-            double ux[3];
-            double uy[3];
-            int have_ux = 0; // x's vector only for the handedness of a closing partner
-            *st = sky_unit(ctx, y, uy);
-            if (*st != STARCAL_OK) {
-                break;
-            }
-            // The chain of x has at most 2 * n2 links: bounded.
-            for (uint32_t guard = 0; l != NONE16 && guard < links; ++guard, l = ctx->next[l]) {
-                const uint16_t z = ctx->partner[l];
-                if (z == y) {
-                    continue;
-                }
-                double uz[3];
-                *st = sky_unit(ctx, z, uz);
-                if (*st != STARCAL_OK) {
-                    break;
-                }
-                const double c = dot3(uy, uz);
-                if (c < c_lo || c > c_hi) {
-                    continue;
-                }
-                if (!have_ux) {
-                    *st = sky_unit(ctx, x, ux);
-                    if (*st != STARCAL_OK) {
-                        break;
-                    }
-                    have_ux = 1;
-                }
-                if (((triple_product(ux, uy, uz) > 0.0) ? 1 : -1) != sign) {
-                    continue;
-                }
-                if ((uint32_t)nc >= cap) {
-                    overflow = 1;
-                    break;
-                }
-                ctx->cand[nc][0] = x;
-                ctx->cand[nc][1] = y;
-                ctx->cand[nc][2] = z;
-                ++nc;
-            }
-        }
-    }
-    // Reset the heads that were touched.
-    // cppcheck-suppress knownConditionTrueFalse ; n1/n2 set by the sky.pairs callback
-    for (size_t i = 0; i < n2; ++i) {
-        if (ctx->pairs_ik[i].a < ctx->sky.n_stars) {
-            ctx->head[ctx->pairs_ik[i].a] = NONE16;
-        }
-        if (ctx->pairs_ik[i].b < ctx->sky.n_stars) {
-            ctx->head[ctx->pairs_ik[i].b] = NONE16;
-        }
+    const int overflow = (stop == 1);
+    const uint32_t nc = j.nc;
+    // Reset the heads that were touched: every key is the partner of its twin link.
+    for (uint32_t l = 0; l < links; ++l) {
+        head[partner[l]] = NONE16;
     }
     if (*st != STARCAL_OK) {
         return -2;
     }
-    return overflow ? -1 : nc;
+    return overflow ? -1 : (int)nc;
 }
 
 // ---- candidate order ---------------------------------------------------------------------

@@ -1070,6 +1070,81 @@ static void test_direct_unit_view(void **state)
     init_default(); // back to the callback-only view for the tests after this one
 }
 
+// ---- pairs outside the sky ------------------------------------------------------------------
+
+#define FOREIGN_EVERY 5u // one foreign pair after every FOREIGN_EVERY true pairs
+
+// The test sky's pairs with a pair naming a star outside the sky (n_stars and beyond, on
+// alternating sides) after every FOREIGN_EVERY of them, within the same capacity.
+static starcal_identify_pair_t g_foreign_buf[STARCAL_MAX_IDENTIFY_PAIRS];
+static starcal_status_t sky_pairs_foreign(const void *user, double lo_rad, double hi_rad,
+                                          starcal_identify_pair_t *out, size_t cap, size_t *n)
+{
+    const sky_t *s = (const sky_t *)user;
+    size_t m = 0;
+    const starcal_status_t st =
+        sky_pairs(user, lo_rad, hi_rad, g_foreign_buf, STARCAL_MAX_IDENTIFY_PAIRS, &m);
+    size_t k = 0;
+    for (size_t i = 0; i < m && k < cap; ++i) {
+        out[k++] = g_foreign_buf[i];
+        if ((i + 1) % FOREIGN_EVERY == 0 && k < cap) {
+            const uint16_t bad = (uint16_t)(s->n + (uint32_t)(i % 7u));
+            out[k].a = (i & 1u) ? bad : g_foreign_buf[i].a;
+            out[k].b = (i & 1u) ? g_foreign_buf[i].b : bad;
+            ++k;
+        }
+    }
+    *n = k;
+    return (st == STARCAL_OK && k == m + m / FOREIGN_EVERY) ? STARCAL_OK : STARCAL_ERR_CAPACITY;
+}
+
+// A sky whose pair callback also hands out pairs of stars it does not have: the join
+// drops them (it indexes its per-star chains without a test) and identifies exactly as
+// with the clean pairs.
+static void test_foreign_pairs_dropped(void **state)
+{
+    (void)state;
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x4A1u};
+    init_default();
+    assert_int_equal(g_ctx.pairs_in_sky, 0);
+    for (int t = 0; t < VIEW_FRAMES; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_view_frames[t]);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
+                                                        g_view_frames[t].n, &g_view_res[t]),
+                         STARCAL_OK);
+    }
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    starcal_identify_sky_t sky = sky_view();
+    sky.pairs = sky_pairs_foreign;
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    int solved = 0;
+    for (int t = 0; t < VIEW_FRAMES; ++t) {
+        const starcal_identify_result_t *a = &g_view_res[t];
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
+                                                        g_view_frames[t].n, &g_res),
+                         STARCAL_OK);
+        assert_int_equal(a->solved, g_res.solved);
+        assert_int_equal(a->n_matched, g_res.n_matched);
+        assert_int_equal(a->n_candidates, g_res.n_candidates);
+        for (size_t j = 0; j < g_view_frames[t].n; ++j) {
+            assert_int_equal(a->star_of_spot[j], g_res.star_of_spot[j]);
+        }
+        for (int k = 0; k < 4; ++k) {
+            assert_true(a->q_si[k] == g_res.q_si[k]);
+        }
+        solved += a->solved;
+    }
+    assert_true(solved >= VIEW_FRAMES / 2);
+    init_default();
+}
+
 // ---- fourth-star test and candidate order -------------------------------------------------
 
 #define FOURTH_FRAMES 10
@@ -1194,6 +1269,7 @@ int main(void)
         cmocka_unit_test(test_loo_linear_vs_refit),
         cmocka_unit_test(test_fourth_star_and_candidate_order),
         cmocka_unit_test(test_direct_unit_view),
+        cmocka_unit_test(test_foreign_pairs_dropped),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
