@@ -202,6 +202,18 @@ STARCAL_WUR starcal_status_t starcal_catalog_star_view(const starcal_catalog_t *
                                                       const uint8_t **units, size_t *stride);
 
 /**
+ * @brief Direct read-only view of the star records' magnitudes, the companion of
+ * starcal_catalog_star_view: star i's magnitude in millimag is the little-endian int16 at
+ * mags + i * stride, and (float)value * 0.001f is the mag starcal_catalog_star returns
+ * (bit for bit). Valid while the catalogue's blob is.
+ * @param mags    output: address of star 0's magnitude; not NULL.
+ * @param stride  output: bytes between consecutive stars; not NULL.
+ * @return STARCAL_OK; STARCAL_ERR_NULL; STARCAL_ERR_NOT_INIT. Re-entrant.
+ */
+STARCAL_WUR starcal_status_t starcal_catalog_mag_view(const starcal_catalog_t *cat,
+                                                     const uint8_t **mags, size_t *stride);
+
+/**
  * @brief Pairs first .. first+n-1 of the pair index (ascending angle) into a caller
  * buffer: starcal_catalog_pair for a run of indices, without the per-pair call.
  * @param first  index of the first pair; first + n <= pair_count.

@@ -290,6 +290,10 @@ typedef struct starcal_identify {
                                     (starcal_catalog_star_view) when the sky is
                                     starcal_identify_sky_from_catalog's, else NULL */
     size_t unit_stride;                    /**< bytes between stars in units */
+    const uint8_t *mags;                   /**< the catalogue's magnitudes read in place
+                                    (starcal_catalog_mag_view) when the sky's mag is
+                                    starcal_identify_sky_from_catalog's, else NULL */
+    size_t mag_stride;                     /**< bytes between stars in mags */
     int32_t pairs_in_sky;                  /**< the pairs come from the catalogue, whose
                                     stars starcal_catalog_init checked to be < n_stars */
     int32_t fit_converged;                 /**< the last local fit stopped by its step or

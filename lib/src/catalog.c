@@ -604,6 +604,21 @@ starcal_status_t starcal_catalog_star_view(const starcal_catalog_t *cat, const u
     return STARCAL_OK;
 }
 
+starcal_status_t starcal_catalog_mag_view(const starcal_catalog_t *cat, const uint8_t **mags,
+                                         size_t *stride)
+{
+    const starcal_status_t st = check_cat(cat);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    if (mags == NULL || stride == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    *mags = cat->blob + cat->off_stars + STARCAL_CATALOG_STAR_OFF_MAG;
+    *stride = STARCAL_CATALOG_STAR_SIZE;
+    return STARCAL_OK;
+}
+
 starcal_status_t starcal_catalog_pair_block(const starcal_catalog_t *cat, uint32_t first,
                                            uint32_t n, starcal_catalog_pair_t *out)
 {

@@ -216,6 +216,17 @@ static inline starcal_status_t sky_unit(const starcal_identify_t *ctx, uint16_t 
     return sky_unit_at(ctx, ctx->units, ctx->unit_stride, idx, u);
 }
 
+// Magnitude of star idx (< n_stars): in place from the blob for the catalogue's sky (the
+// value cat_mag returns, bit for bit), else through mag() (which must not be NULL).
+static inline starcal_status_t star_mag(const starcal_identify_t *ctx, uint16_t idx, float *mag)
+{
+    if (ctx->mags != NULL) {
+        *mag = (float)(int16_t)starcal_le16(ctx->mags + (size_t)idx * ctx->mag_stride) * 0.001f;
+        return STARCAL_OK;
+    }
+    return ctx->sky.mag(ctx->sky.user, idx, mag);
+}
+
 starcal_status_t starcal_identify_sky_from_catalog(starcal_identify_sky_t *sky,
                                                    const starcal_catalog_t *cat)
 {
@@ -353,6 +364,14 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
                                   &ctx->unit_stride) != STARCAL_OK) {
         ctx->units = NULL;
         ctx->unit_stride = 0;
+    }
+    ctx->mags = NULL;
+    ctx->mag_stride = 0;
+    if (sky->mag == cat_mag &&
+        starcal_catalog_mag_view((const starcal_catalog_t *)sky->user, &ctx->mags,
+                                 &ctx->mag_stride) != STARCAL_OK) {
+        ctx->mags = NULL;
+        ctx->mag_stride = 0;
     }
     ctx->pairs_in_sky = 0;
     starcal_catalog_info_t info;
@@ -1732,7 +1751,7 @@ static int order_candidates(starcal_identify_t *ctx, const starcal_identify_spot
     for (uint32_t c = 0; c < nc; ++c) {
         float m[3];
         for (int v = 0; v < 3; ++v) {
-            *st = ctx->sky.mag(ctx->sky.user, ctx->cand[c][v], &m[v]);
+            *st = star_mag(ctx, ctx->cand[c][v], &m[v]);
             if (*st != STARCAL_OK) {
                 return 0;
             }

@@ -100,6 +100,20 @@ static void test_init_and_info(void **state)
     }
     assert_int_equal(starcal_catalog_star_view(&g_cat, NULL, &stride), STARCAL_ERR_NULL);
     assert_int_equal(starcal_catalog_star_view(&g_cat, &units, NULL), STARCAL_ERR_NULL);
+    // The magnitude view gives starcal_catalog_star's mag, bit for bit.
+    const uint8_t *mags = NULL;
+    size_t mstride = 0;
+    assert_int_equal(starcal_catalog_mag_view(&g_cat, &mags, &mstride), STARCAL_OK);
+    assert_true(mags != NULL && mstride >= 2u);
+    for (uint32_t i = 0; i < info.star_count; ++i) {
+        starcal_catalog_star_t s;
+        assert_int_equal(starcal_catalog_star(&g_cat, (uint16_t)i, &s), STARCAL_OK);
+        const uint8_t *p = mags + (size_t)i * mstride;
+        const int16_t mm = (int16_t)(uint16_t)((uint16_t)p[0] | (uint16_t)(p[1] << 8));
+        assert_true((float)mm * 0.001f == s.mag);
+    }
+    assert_int_equal(starcal_catalog_mag_view(&g_cat, NULL, &mstride), STARCAL_ERR_NULL);
+    assert_int_equal(starcal_catalog_mag_view(&g_cat, &mags, NULL), STARCAL_ERR_NULL);
     // Index 0 is Sirius (HIP 32349), the brightest star.
     starcal_catalog_star_t s0;
     assert_int_equal(starcal_catalog_star(&g_cat, 0, &s0), STARCAL_OK);
