@@ -255,6 +255,8 @@ typedef struct starcal_identify {
     uint8_t tri[STARCAL_IDENTIFY_MAX_TRIANGLES][3]; /**< spot triangles (generation order) */
     double tri_expect[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< expected random matches */
     uint8_t tri_used[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< handed out by next_triangle */
+    uint8_t lis_fail[STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**< lost in space: searched
+                                    triangles without a solution that held the spot */
     uint8_t tri_deferred[STARCAL_IDENTIFY_MAX_TRIANGLES]; /**< lost in space: candidates
                                     left for the second pass */
     double lis_ang[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<

@@ -44,6 +44,11 @@
 // Lost in space, pass 0: candidates whose photometric order key (1/16 of
 // photometric_tol_mag) is at most this (run_lis).
 #define LIS_PASS0_KEY 8u
+// A triangle searched without a solution most likely holds a false spot: each of its
+// spots then makes every later triangle holding it LIS_FAIL_PENALTY times less attractive
+// (next_triangle), counted up to LIS_FAIL_CAP per spot.
+#define LIS_FAIL_PENALTY 1.5
+#define LIS_FAIL_CAP 8
 // Largest loose gate used in matching, as a fraction of the smaller detector side: a gate
 // wider than this cannot tell spots apart and the candidate is matched star by star only
 // where unambiguous.
@@ -1496,6 +1501,9 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
             ctx->lis_pwin[j][i] = pw;
         }
     }
+    for (uint32_t i = 0; i < m; ++i) {
+        ctx->lis_fail[i] = 0;
+    }
     uint32_t n = 0;
     for (uint32_t i = 0; i < m; ++i) {
         for (uint32_t j = i + 1; j < m; ++j) {
@@ -1519,10 +1527,23 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
 // sort it replaces).
 static uint32_t next_triangle(starcal_identify_t *ctx, uint32_t n)
 {
+    double pen[3 * LIS_FAIL_CAP + 1];
+    pen[0] = 1.0;
+    for (int k = 1; k <= 3 * LIS_FAIL_CAP; ++k) {
+        pen[k] = pen[k - 1] * LIS_FAIL_PENALTY;
+    }
     uint32_t best = n;
+    double best_w = 0.0;
     for (uint32_t t = 0; t < n; ++t) {
-        if (!ctx->tri_used[t] && (best == n || ctx->tri_expect[t] < ctx->tri_expect[best])) {
+        if (ctx->tri_used[t]) {
+            continue;
+        }
+        const double w = ctx->tri_expect[t] * pen[ctx->lis_fail[ctx->tri[t][0]] +
+                                                 ctx->lis_fail[ctx->tri[t][1]] +
+                                                 ctx->lis_fail[ctx->tri[t][2]]];
+        if (best == n || w < best_w) {
             best = t;
+            best_w = w;
         }
     }
     if (best < n) {
@@ -1968,6 +1989,15 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
     return (*st != STARCAL_OK) ? -1 : 0;
 }
 
+// Triangle tri (work-order spot indices) was searched without a solution.
+static void lis_failed(starcal_identify_t *ctx, const uint32_t tri[3])
+{
+    for (int v = 0; v < 3; ++v) {
+        ctx->lis_fail[tri[v]] = (uint8_t)(ctx->lis_fail[tri[v]] +
+                                          ((ctx->lis_fail[tri[v]] < LIS_FAIL_CAP) ? 1u : 0u));
+    }
+}
+
 // Lost in space: the ranked spot triangles in two passes. Pass 0 verifies only the
 // candidates whose photometric key is at most LIS_PASS0_KEY (magnitude differences within
 // half the photometric tolerance of the spots'), pass 1 the others, so that a frame
@@ -2022,6 +2052,9 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
                 return st;
             }
             if (nc <= 0) {
+                if (nc == 0) {
+                    lis_failed(ctx, tri);
+                }
                 continue;
             }
             const uint32_t tri_pab[3] = {tri[pv], tri[(pv + 1) % 3], tri[(pv + 2) % 3]};
@@ -2061,6 +2094,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
                     return (ok > 0) ? STARCAL_OK : st;
                 }
             }
+            lis_failed(ctx, tri);
         }
     }
     return STARCAL_OK;

@@ -1070,6 +1070,57 @@ static void test_direct_unit_view(void **state)
     init_default(); // back to the callback-only view for the tests after this one
 }
 
+// ---- triangle order after failures -----------------------------------------------------------
+
+// next_triangle hands out the triangles by their expected random matches, each multiplied
+// by LIS_FAIL_PENALTY per failure recorded on its spots: a triangle searched without a
+// solution (lis_failed) pushes back the later triangles that share its spots, and the
+// whole order is the sort of that weight (checked against an independent sort here).
+static void test_triangle_order_after_failures(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x2B7u};
+    double q[4];
+    q_for_boresight(&r, q);
+    make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+    assert_int_equal(prepare_spots(&g_ctx, g_frame.spot, g_frame.n), STARCAL_OK);
+    const uint32_t m =
+        (g_ctx.n_work < g_ctx.cfg.max_lis_spots) ? g_ctx.n_work : g_ctx.cfg.max_lis_spots;
+    assert_true(m >= 6u);
+    const uint32_t n_tri = rank_triangles(&g_ctx, m);
+    // Without failures: ascending expectation.
+    const uint32_t first = next_triangle(&g_ctx, n_tri);
+    for (uint32_t t = 0; t < n_tri; ++t) {
+        assert_true(g_ctx.tri_expect[first] <= g_ctx.tri_expect[t]);
+    }
+    // The first triangle fails: every other triangle's weight is its expectation times
+    // LIS_FAIL_PENALTY per failure per shared spot; the order must follow those weights.
+    const uint32_t tri0[3] = {g_ctx.tri[first][0], g_ctx.tri[first][1], g_ctx.tri[first][2]};
+    lis_failed(&g_ctx, tri0);
+    lis_failed(&g_ctx, tri0);
+    double prev = 0.0;
+    uint32_t shared_late = 0;
+    for (uint32_t it = 1; it < n_tri; ++it) {
+        const uint32_t t = next_triangle(&g_ctx, n_tri);
+        assert_true(t < n_tri);
+        uint32_t shared = 0;
+        for (int v = 0; v < 3; ++v) {
+            for (int w = 0; w < 3; ++w) {
+                shared += (g_ctx.tri[t][v] == tri0[w]) ? 1u : 0u;
+            }
+        }
+        const double w = g_ctx.tri_expect[t] * pow(LIS_FAIL_PENALTY, 2.0 * (double)shared);
+        assert_true(w >= prev * (1.0 - 1e-12));
+        prev = w;
+        shared_late += (it > n_tri / 2 && shared > 0) ? 1u : 0u;
+    }
+    assert_int_equal(next_triangle(&g_ctx, n_tri), n_tri); // all handed out
+    assert_true(shared_late > 0u); // the penalty moved triangles back (not vacuous)
+}
+
 // ---- pairs outside the sky ------------------------------------------------------------------
 
 #define FOREIGN_EVERY 5u // one foreign pair after every FOREIGN_EVERY true pairs
@@ -1270,6 +1321,7 @@ int main(void)
         cmocka_unit_test(test_fourth_star_and_candidate_order),
         cmocka_unit_test(test_direct_unit_view),
         cmocka_unit_test(test_foreign_pairs_dropped),
+        cmocka_unit_test(test_triangle_order_after_failures),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
