@@ -263,6 +263,10 @@ typedef struct starcal_identify {
                                     separations of the brightest spots [rad] */
     double lis_pwin[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<
                                     chance of a random pair in each one's window */
+    double lis_cwin[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS][2]; /**<
+                                    each separation's window [lo, hi] as (cos hi, cos lo),
+                                    cos hi = -1 beyond pi */
+    uint32_t n_lis;                        /**< spots of the lis_ tables */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */
     double zp_sorted[STARCAL_MAX_IDENTIFY_SPOTS];  /**< photometric scratch */

@@ -391,6 +391,7 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     }
     ctx->n_work = 0;
     ctx->n_field = 0;
+    ctx->n_lis = 0;
     ctx->magic = IDENTIFY_MAGIC;
     return STARCAL_OK;
 }
@@ -1494,13 +1495,21 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
         for (uint32_t j = i + 1; j < m; ++j) {
             const double t = starcal_v3_angle(ctx->spots[ctx->order[i]].s_s,
                                               ctx->spots[ctx->order[j]].s_s);
-            const double pw = 0.5 * (starcal_cos(lo_of(ctx, t)) - starcal_cos(hi_of(ctx, t)));
+            const double c_lo = starcal_cos(lo_of(ctx, t));
+            const double hi = hi_of(ctx, t);
+            const double c_hi = starcal_cos(hi);
+            const double pw = 0.5 * (c_lo - c_hi);
             ctx->lis_ang[i][j] = t;
             ctx->lis_ang[j][i] = t;
             ctx->lis_pwin[i][j] = pw;
             ctx->lis_pwin[j][i] = pw;
+            ctx->lis_cwin[i][j][0] = (hi < STARCAL_PI) ? c_hi : -1.0;
+            ctx->lis_cwin[i][j][1] = c_lo;
+            ctx->lis_cwin[j][i][0] = ctx->lis_cwin[i][j][0];
+            ctx->lis_cwin[j][i][1] = c_lo;
         }
     }
+    ctx->n_lis = m;
     for (uint32_t i = 0; i < m; ++i) {
         ctx->lis_fail[i] = 0;
     }
@@ -1821,10 +1830,18 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
         }
         const double *sd = ctx->spots[ctx->order[i]].s_s;
         for (size_t k = 0; k < 3; ++k) {
-            const double th = starcal_v3_angle(v[k]->s_s, sd);
+            // Among the brightest spots the separation and its window are rank_triangles'
+            // (the same values: the angle is symmetric bit for bit).
+            const double th = (i < ctx->n_lis) ? ctx->lis_ang[tri[k]][i]
+                                               : starcal_v3_angle(v[k]->s_s, sd);
             const double hi = hi_of(ctx, th);
-            ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
-            ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th));
+            if (i < ctx->n_lis) {
+                ctx->pyr_win[n][2 * k] = ctx->lis_cwin[tri[k]][i][0];
+                ctx->pyr_win[n][2 * k + 1] = ctx->lis_cwin[tri[k]][i][1];
+            } else {
+                ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
+                ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th));
+            }
             radius[k] = (hi > radius[k]) ? hi : radius[k];
         }
         ++n;
