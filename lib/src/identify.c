@@ -1293,23 +1293,25 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // last round and everything after it.
     // From the second round on, a converged round that returns its own matches ends the stage
     // (as above; the first round changes the robust scale, so it does not count).
+    int final_fit = 0; // the model is the converged plain fit of the current matches
     for (int pass = 0; pass < 3; ++pass) {
         snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : ctx->gate_tight_px,
-                       ctx->n_field)) {
+        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : 0.0, ctx->n_field)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_tight_px);
         n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
-        const int last = (pass == 2) || (pass > 0 && ctx->fit_converged && same_matches(ctx));
+        const int same = pass > 0 && ctx->fit_converged && same_matches(ctx);
+        const int last = (pass == 2) || same;
         if (!last ? (n < 4u) : !enough(ctx, n)) {
             return 0;
         }
         if (last) {
+            final_fit = same;
             break;
         }
     }
-    if (!fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+    if (!final_fit && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
         return 0;
     }
     // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
