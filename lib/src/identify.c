@@ -16,12 +16,10 @@
 #define NPAR 10 // local fit: rotation (3) + intrinsics (cx, cy, f, q1, q2, p1, p2)
 #define SQRT2 1.41421356237309504880
 
-// Parameter masks of the local fit (bit i = parameter i of x).
-#define FIT_ATT 0x007u
-#define FIT_PP 0x018u
-#define FIT_F 0x020u
-#define FIT_DIST 0x3C0u
-#define FIT_ALL 0x3FFu
+// Free parameters of the local fit: always the first n of x = (dtheta, cx, cy, f, q1, q2,
+// p1, p2), so a fit of fewer than NPAR skips the trailing (distortion) columns outright.
+#define FIT_MID 6 // attitude, principal point, focal length
+#define FIT_ALL NPAR
 
 // Gauss-Newton iterations per local fit, and the step (in prior sigmas / radians) below
 // which it stops early.
@@ -611,45 +609,167 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
     return n;
 }
 
-// Residual (measured - predicted) of field star k with its spot, and the Jacobian of the
-// prediction with respect to x = (dtheta, cx, cy, f, q1, q2, p1, p2), where the attitude is
-// perturbed as C = exp([dtheta x]) C0, so ds/d(dtheta) = -[s x].
-static int residual_jac(const starcal_identify_t *ctx, uint32_t k, double e[2],
-                        double jac[2][NPAR])
+// The local model as the per-star loops read it, loaded once per sweep (the stores into
+// the normal equations could alias ctx, so the compiler would reload it every star).
+typedef struct {
+    double q[4];                 // fit_q_si
+    double cx, cy, f, q1, q2, p1, p2; // fit_cam.p
+    double iu, iv;               // inverse pixel pitches [px/mm]
+} fit_view_t;
+
+static void fit_view(const starcal_identify_t *ctx, fit_view_t *m)
+{
+    const starcal_camera_params_t *p = &ctx->fit_cam.p;
+    memcpy(m->q, ctx->fit_q_si, sizeof m->q);
+    m->cx = p->cx;
+    m->cy = p->cy;
+    m->f = p->f_mm;
+    m->q1 = p->q1;
+    m->q2 = p->q2;
+    m->p1 = p->p1;
+    m->p2 = p->p2;
+    m->iu = 1.0 / ctx->fit_cam.pu_mm;
+    m->iv = 1.0 / ctx->fit_cam.pv_mm;
+}
+
+// starcal_q_rotate inline: the same operations in the same order (bit-identical), without
+// the call in the loops that run it for every star of every fit iteration.
+static inline void rotate_q(const double q[4], const double v[3], double out[3])
+{
+    const double t0 = (q[2] * v[2] - q[3] * v[1]) * 2.0;
+    const double t1 = (q[3] * v[0] - q[1] * v[2]) * 2.0;
+    const double t2 = (q[1] * v[1] - q[2] * v[0]) * 2.0;
+    const double u0 = q[2] * t2 - q[3] * t1;
+    const double u1 = q[3] * t0 - q[1] * t2;
+    const double u2 = q[1] * t1 - q[2] * t0;
+    out[0] = v[0] + q[0] * t0 + u0;
+    out[1] = v[1] + q[0] * t1 + u1;
+    out[2] = v[2] + q[0] * t2 + u2;
+}
+
+// Residual (measured - predicted) of field star k with its spot, and the first n columns
+// (FIT_MID or FIT_ALL) of the Jacobian of the prediction with respect to x = (dtheta, cx,
+// cy, f, q1, q2, p1, p2), where the attitude is perturbed as C = exp([dtheta x]) C0, so
+// ds/d(dtheta) = -[s x]. The projection is starcal_camera_project's (CONVENTIONS §3) with
+// the same operations in the same order, so the fits are bit-identical to it; written out
+// here without its NULL tests and the products with its Jacobians' structural zeros
+// (d(xb, yb)/ds and d(u, v)/d(cx, cy)), which only ever add or multiply an exact 0 or 1.
+static int residual_jac(const starcal_identify_t *ctx, const fit_view_t *m, uint32_t k,
+                        int n, double e[2], double jac[2][NPAR])
 {
     const starcal_identify_field_ws_t *f = &ctx->field[k];
     double s[3];
-    double uv[2];
-    double dp[2][7];
-    double ds[2][3];
-    starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
-    if (starcal_camera_project(&ctx->fit_cam, s, uv, dp, ds) != STARCAL_OK) {
+    rotate_q(m->q, f->r_i, s);
+    if (!(s[2] > 0.0) || !isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2])) {
         return 0;
     }
+    const double inv_z = 1.0 / s[2];
+    const double xb = m->f * s[0] * inv_z;
+    const double yb = m->f * s[1] * inv_z;
+    const double r2 = xb * xb + yb * yb;
+    const double kr = m->q1 * r2 + m->q2 * r2 * r2;
+    const double dk = m->q1 + 2.0 * m->q2 * r2; // dk/d(r2)
+    const double xd = xb + xb * kr + m->p1 * (r2 + 2.0 * xb * xb) + 2.0 * m->p2 * xb * yb;
+    const double yd = yb + yb * kr + m->p2 * (r2 + 2.0 * yb * yb) + 2.0 * m->p1 * xb * yb;
+    // d(xb + dx, yb + dy)/d(xb, yb).
+    const double j00 = 1.0 + kr + 2.0 * xb * xb * dk + 6.0 * m->p1 * xb + 2.0 * m->p2 * yb;
+    const double j01 = 2.0 * xb * yb * dk + 2.0 * m->p1 * yb + 2.0 * m->p2 * xb;
+    const double j10 = 2.0 * xb * yb * dk + 2.0 * m->p2 * xb + 2.0 * m->p1 * yb;
+    const double j11 = 1.0 + kr + 2.0 * yb * yb * dk + 6.0 * m->p2 * yb + 2.0 * m->p1 * xb;
     const starcal_identify_spot_ws_t *sp = &ctx->spots[f->spot];
-    e[0] = sp->u_px - uv[0];
-    e[1] = sp->v_px - uv[1];
+    e[0] = sp->u_px - (m->cx + xd * m->iu);
+    e[1] = sp->v_px - (m->cy + yd * m->iv);
+    // d(u, v)/ds with d(xb)/ds = f (1/sz, 0, -sx/sz^2), d(yb)/ds = f (0, 1/sz, -sy/sz^2).
+    const double fz = m->f * inv_z;
+    const double xz = -xb * inv_z;
+    const double yz = -yb * inv_z;
+    const double ds0[3] = {j00 * fz * m->iu, j01 * fz * m->iu, (j00 * xz + j01 * yz) * m->iu};
+    const double ds1[3] = {j10 * fz * m->iv, j11 * fz * m->iv, (j10 * xz + j11 * yz) * m->iv};
     // -ds [s x], written out (the same sums as the product with the skew matrix).
-    for (int a = 0; a < 2; ++a) {
-        jac[a][0] = ds[a][2] * s[1] - ds[a][1] * s[2];
-        jac[a][1] = ds[a][0] * s[2] - ds[a][2] * s[0];
-        jac[a][2] = ds[a][1] * s[0] - ds[a][0] * s[1];
-        for (int c = 0; c < 7; ++c) {
-            jac[a][3 + c] = dp[a][c];
-        }
+    jac[0][0] = ds0[2] * s[1] - ds0[1] * s[2];
+    jac[0][1] = ds0[0] * s[2] - ds0[2] * s[0];
+    jac[0][2] = ds0[1] * s[0] - ds0[0] * s[1];
+    jac[1][0] = ds1[2] * s[1] - ds1[1] * s[2];
+    jac[1][1] = ds1[0] * s[2] - ds1[2] * s[0];
+    jac[1][2] = ds1[1] * s[0] - ds1[0] * s[1];
+    jac[0][3] = 1.0;
+    jac[0][4] = 0.0;
+    jac[1][3] = 0.0;
+    jac[1][4] = 1.0;
+    // d(xb, yb)/df = (xb, yb)/f.
+    jac[0][5] = (j00 * xb + j01 * yb) / m->f * m->iu;
+    jac[1][5] = (j10 * xb + j11 * yb) / m->f * m->iv;
+    if (n == FIT_ALL) {
+        const double xy2 = 2.0 * xb * yb;
+        jac[0][6] = xb * r2 * m->iu;
+        jac[0][7] = xb * r2 * r2 * m->iu;
+        jac[0][8] = (r2 + 2.0 * xb * xb) * m->iu;
+        jac[0][9] = xy2 * m->iu;
+        jac[1][6] = yb * r2 * m->iv;
+        jac[1][7] = yb * r2 * r2 * m->iv;
+        jac[1][8] = xy2 * m->iv;
+        jac[1][9] = (r2 + 2.0 * yb * yb) * m->iv;
     }
     return 1;
 }
 
+// Row i of the normal matrix gains (w J0_i) J0_j + (w J1_i) J1_j, j <= i, and the gradient
+// (w J0_i) e0 + (w J1_i) e1, for the first n parameters. Columns 3 and 4 (cx, cy) of J are
+// the unit vectors, so the cx row and column take w J0 alone and the cy ones w J1 alone:
+// the same values as the full products, which only add exact zeros to them. Called with a
+// constant n, every loop has a fixed length (unrolled and paired by the compiler).
+static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const double jac[2][NPAR],
+                              const double e[2], double wgt, int n)
+{
+    for (int i = 0; i < 3; ++i) {
+        const double w0 = wgt * jac[0][i];
+        const double w1 = wgt * jac[1][i];
+        double *row = &hm[i * NPAR];
+        g[i] += w0 * e[0] + w1 * e[1];
+        for (int j = 0; j <= i; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+    }
+    double *row = &hm[3 * NPAR];
+    g[3] += wgt * e[0];
+    for (int j = 0; j < 3; ++j) {
+        row[j] += wgt * jac[0][j];
+    }
+    row[3] += wgt;
+    row = &hm[4 * NPAR];
+    g[4] += wgt * e[1];
+    for (int j = 0; j < 3; ++j) {
+        row[j] += wgt * jac[1][j];
+    }
+    row[4] += wgt;
+    for (int i = 5; i < n; ++i) {
+        const double w0 = wgt * jac[0][i];
+        const double w1 = wgt * jac[1][i];
+        row = &hm[i * NPAR];
+        g[i] += w0 * e[0] + w1 * e[1];
+        for (int j = 0; j < 3; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+        row[3] += w0;
+        row[4] += w1;
+        for (int j = 5; j <= i; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+    }
+}
+
 // Normal equations of the MAP fit (Gauss-Newton with Gaussian priors on the intrinsics
 // about the nominal camera, Cauchy weights w = 1/(1 + |e|^2/c^2) against the outliers a
-// loose gate lets in). Fixed parameters get a unit diagonal and no coupling. Match
-// `skip` (a field index, or n_field for none) is left out. Only the lower triangle of hm
-// is written (the upper stays 0). Returns the number of matches used.
-static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double robust_px,
+// loose gate lets in) in the first n parameters; the fixed ones get a unit diagonal and no
+// coupling. Match `skip` (a field index, or n_field for none) is left out. Only the lower
+// triangle of hm is written (all that starcal_mat_cholesky reads; the upper stays 0).
+// Returns the number of matches used.
+static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px,
                           uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
 {
     const double inv_s2 = 1.0 / (ctx->sigma_eff_px * ctx->sigma_eff_px);
+    fit_view_t m;
+    fit_view(ctx, &m);
     for (int i = 0; i < NPAR * NPAR; ++i) {
         hm[i] = 0.0;
     }
@@ -663,34 +783,17 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
         }
         double e[2];
         double jac[2][NPAR];
-        if (!residual_jac(ctx, k, e, jac)) {
+        if (!residual_jac(ctx, &m, k, n, e, jac)) {
             continue;
         }
         double wgt = inv_s2;
         if (robust_px > 0.0) {
             wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
         }
-        // Lower triangle only (all that starcal_mat_cholesky reads), both residual rows in
-        // one sweep; the full mask (most calls) without the per-entry test.
-        for (int i = 0; i < NPAR; ++i) {
-            if (!((mask >> i) & 1u)) {
-                continue;
-            }
-            const double w0 = wgt * jac[0][i];
-            const double w1 = wgt * jac[1][i];
-            g[i] += w0 * e[0] + w1 * e[1];
-            double *row = &hm[(size_t)i * NPAR];
-            if (mask == FIT_ALL) {
-                for (int j = 0; j <= i; ++j) {
-                    row[j] += w0 * jac[0][j] + w1 * jac[1][j];
-                }
-            } else {
-                for (int j = 0; j <= i; ++j) {
-                    if ((mask >> j) & 1u) {
-                        row[j] += w0 * jac[0][j] + w1 * jac[1][j];
-                    }
-                }
-            }
+        if (n == FIT_ALL) {
+            normal_add(hm, g, (const double(*)[NPAR])jac, e, wgt, FIT_ALL);
+        } else {
+            normal_add(hm, g, (const double(*)[NPAR])jac, e, wgt, FIT_MID);
         }
         ++used;
     }
@@ -699,7 +802,7 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     model_params(ctx, p);
     starcal_camera_params_to_array(&ctx->cfg.camera.p, p0);
     for (int i = 0; i < NPAR; ++i) {
-        if (!((mask >> i) & 1u)) {
+        if (i >= n) {
             hm[i * NPAR + i] = 1.0;
             continue;
         }
@@ -712,16 +815,16 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     return used;
 }
 
-// Gauss-Newton on the local model. Returns 1 on success (model updated), 0 if the
+// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns 1 on success (model updated), 0 if the
 // normal matrix is not positive definite or the camera became non-physical (model then
 // left at its last valid state).
-static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, uint32_t skip)
+static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
 {
     double hm[NPAR * NPAR];
     double g[NPAR];
     ctx->fit_converged = 0;
     for (int it = 0; it < FIT_MAX_IT; ++it) {
-        if (normal_eq(ctx, mask, robust_px, skip, hm, g) < 2) {
+        if (normal_eq(ctx, n, robust_px, skip, hm, g) < 2) {
             return 0;
         }
         if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
@@ -764,6 +867,8 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
 
 static double match_rms_px(const starcal_identify_t *ctx)
 {
+    fit_view_t m;
+    fit_view(ctx, &m);
     double s = 0.0;
     uint32_t n = 0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
@@ -772,7 +877,7 @@ static double match_rms_px(const starcal_identify_t *ctx)
         }
         double e[2];
         double jac[2][NPAR];
-        if (residual_jac(ctx, k, e, jac)) {
+        if (residual_jac(ctx, &m, k, FIT_ALL, e, jac)) {
             s += e[0] * e[0] + e[1] * e[1];
             ++n;
         }
@@ -816,7 +921,9 @@ static int loo_linear_one(const starcal_identify_t *ctx, const double hl[NPAR * 
     const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
     double e[2];
     double jac[2][NPAR];
-    if (!residual_jac(ctx, k, e, jac)) {
+    fit_view_t m;
+    fit_view(ctx, &m);
+    if (!residual_jac(ctx, &m, k, FIT_ALL, e, jac)) {
         return 0;
     }
     double hj[2][NPAR];
@@ -862,8 +969,14 @@ static int loo_refit_one(starcal_identify_t *ctx, uint32_t k, double *m2, double
     double g[NPAR];
     double e[2];
     double jac[2][NPAR];
+    int projected = 0;
     if (fit_model(ctx, FIT_ALL, 0.0, k) && normal_eq(ctx, FIT_ALL, 0.0, k, hm, g) >= 2 &&
-        starcal_mat_cholesky(NPAR, hm) == STARCAL_OK && residual_jac(ctx, k, e, jac)) {
+        starcal_mat_cholesky(NPAR, hm) == STARCAL_OK) {
+        fit_view_t m;
+        fit_view(ctx, &m);
+        projected = residual_jac(ctx, &m, k, FIT_ALL, e, jac);
+    }
+    if (projected) {
         double hj[2][NPAR];
         starcal_mat_chol_solve(NPAR, hm, jac[0], hj[0]);
         starcal_mat_chol_solve(NPAR, hm, jac[1], hj[1]);
@@ -1234,7 +1347,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // own solution (one step below FIT_DEC_TOL) and predict the same matches.
     for (int pass = 0; pass < 2; ++pass) {
         snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_ATT | FIT_F | FIT_PP, ctx->gate_mid_px, ctx->n_field)) {
+        if (!fit_model(ctx, FIT_MID, ctx->gate_mid_px, ctx->n_field)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_mid_px);
