@@ -415,56 +415,6 @@ static int vis_bucket(const starcal_identify_t *ctx, double u)
                               : (int)b);
 }
 
-// Predict every field star with the current local model; visible = inside the detector
-// grown by margin_px.
-static void predict_field(starcal_identify_t *ctx, double margin_px)
-{
-    const double w = (double)ctx->cfg.camera.width_px - 0.5 + margin_px;
-    const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        starcal_identify_field_ws_t *f = &ctx->field[k];
-        double s[3];
-        starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
-        f->visible = 0;
-        if (starcal_camera_project(&ctx->fit_cam, s, f->uv_px, NULL, NULL) == STARCAL_OK) {
-            f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
-                          f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
-                             ? 1
-                             : 0;
-        }
-    }
-    // The visible stars by column bucket (counting sort: the visible u lie in
-    // (u0, w), STARCAL_IDENTIFY_VIS_BUCKETS equal buckets), for match_field's band search.
-    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
-    const double u0 = -0.5 - margin_px;
-    ctx->vis_u0 = u0;
-    ctx->vis_bw = (w - u0) / (double)NB;
-    uint16_t *start = ctx->vis_start;
-    for (int b = 0; b <= NB; ++b) {
-        start[b] = 0;
-    }
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (ctx->field[k].visible) {
-            start[vis_bucket(ctx, ctx->field[k].uv_px[0]) + 1]++;
-        }
-    }
-    for (int b = 0; b < NB; ++b) {
-        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
-    }
-    // Fill with start[] as running positions shifted by one bucket, then they are the
-    // bucket starts again.
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (ctx->field[k].visible) {
-            const int b = vis_bucket(ctx, ctx->field[k].uv_px[0]);
-            ctx->vis_order[start[b]++] = (uint16_t)k;
-        }
-    }
-    for (int b = NB; b > 0; --b) {
-        start[b] = start[b - 1];
-    }
-    start[0] = 0;
-}
-
 // Column bucket of u in the spot index (STARCAL_IDENTIFY_VIS_BUCKETS equal buckets over
 // the detector's columns, clamped; truncation = floor where it matters, as vis_bucket).
 static int spot_bucket(const starcal_identify_t *ctx, double u)
@@ -647,6 +597,88 @@ static inline void rotate_q(const double q[4], const double v[3], double out[3])
     out[2] = v[2] + q[0] * t2 + u2;
 }
 
+// The pinhole and Brown-Conrady part of starcal_camera_project (CONVENTIONS §3) for the
+// local model, with the same operations in the same order (bit-identical): the ideal
+// focal-plane point (xb, yb) of direction s [mm], r2 = xb^2 + yb^2, the radial factor kr
+// and the distorted point (xd, yd) [mm]. 0 if s is behind the camera or not finite.
+typedef struct {
+    double inv_z, xb, yb, r2, kr, xd, yd;
+} focal_t;
+
+static inline int focal(const fit_view_t *m, const double s[3], focal_t *p)
+{
+    if (!(s[2] > 0.0) || !isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2])) {
+        return 0;
+    }
+    p->inv_z = 1.0 / s[2];
+    const double xb = m->f * s[0] * p->inv_z;
+    const double yb = m->f * s[1] * p->inv_z;
+    const double r2 = xb * xb + yb * yb;
+    const double kr = m->q1 * r2 + m->q2 * r2 * r2;
+    p->xb = xb;
+    p->yb = yb;
+    p->r2 = r2;
+    p->kr = kr;
+    p->xd = xb + xb * kr + m->p1 * (r2 + 2.0 * xb * xb) + 2.0 * m->p2 * xb * yb;
+    p->yd = yb + yb * kr + m->p2 * (r2 + 2.0 * yb * yb) + 2.0 * m->p1 * xb * yb;
+    return 1;
+}
+
+// Predict every field star with the current local model; visible = inside the detector
+// grown by margin_px.
+static void predict_field(starcal_identify_t *ctx, double margin_px)
+{
+    const double w = (double)ctx->cfg.camera.width_px - 0.5 + margin_px;
+    const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
+    fit_view_t m;
+    fit_view(ctx, &m);
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        starcal_identify_field_ws_t *f = &ctx->field[k];
+        double s[3];
+        rotate_q(m.q, f->r_i, s);
+        f->visible = 0;
+        focal_t fp;
+        if (focal(&m, s, &fp)) {
+            f->uv_px[0] = m.cx + fp.xd * m.iu;
+            f->uv_px[1] = m.cy + fp.yd * m.iv;
+            f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
+                          f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
+                             ? 1
+                             : 0;
+        }
+    }
+    // The visible stars by column bucket (counting sort: the visible u lie in
+    // (u0, w), STARCAL_IDENTIFY_VIS_BUCKETS equal buckets), for match_field's band search.
+    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
+    const double u0 = -0.5 - margin_px;
+    ctx->vis_u0 = u0;
+    ctx->vis_bw = (w - u0) / (double)NB;
+    uint16_t *start = ctx->vis_start;
+    for (int b = 0; b <= NB; ++b) {
+        start[b] = 0;
+    }
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            start[vis_bucket(ctx, ctx->field[k].uv_px[0]) + 1]++;
+        }
+    }
+    for (int b = 0; b < NB; ++b) {
+        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
+    }
+    // Fill with start[] as running positions shifted by one bucket, then they are the
+    // bucket starts again.
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            const int b = vis_bucket(ctx, ctx->field[k].uv_px[0]);
+            ctx->vis_order[start[b]++] = (uint16_t)k;
+        }
+    }
+    for (int b = NB; b > 0; --b) {
+        start[b] = start[b - 1];
+    }
+    start[0] = 0;
+}
+
 // Residual (measured - predicted) of field star k with its spot, and the first n columns
 // (FIT_MID or FIT_ALL) of the Jacobian of the prediction with respect to x = (dtheta, cx,
 // cy, f, q1, q2, p1, p2), where the attitude is perturbed as C = exp([dtheta x]) C0, so
@@ -660,25 +692,24 @@ static int residual_jac(const starcal_identify_t *ctx, const fit_view_t *m, uint
     const starcal_identify_field_ws_t *f = &ctx->field[k];
     double s[3];
     rotate_q(m->q, f->r_i, s);
-    if (!(s[2] > 0.0) || !isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2])) {
+    focal_t fp;
+    if (!focal(m, s, &fp)) {
         return 0;
     }
-    const double inv_z = 1.0 / s[2];
-    const double xb = m->f * s[0] * inv_z;
-    const double yb = m->f * s[1] * inv_z;
-    const double r2 = xb * xb + yb * yb;
-    const double kr = m->q1 * r2 + m->q2 * r2 * r2;
+    const double inv_z = fp.inv_z;
+    const double xb = fp.xb;
+    const double yb = fp.yb;
+    const double r2 = fp.r2;
+    const double kr = fp.kr;
     const double dk = m->q1 + 2.0 * m->q2 * r2; // dk/d(r2)
-    const double xd = xb + xb * kr + m->p1 * (r2 + 2.0 * xb * xb) + 2.0 * m->p2 * xb * yb;
-    const double yd = yb + yb * kr + m->p2 * (r2 + 2.0 * yb * yb) + 2.0 * m->p1 * xb * yb;
     // d(xb + dx, yb + dy)/d(xb, yb).
     const double j00 = 1.0 + kr + 2.0 * xb * xb * dk + 6.0 * m->p1 * xb + 2.0 * m->p2 * yb;
     const double j01 = 2.0 * xb * yb * dk + 2.0 * m->p1 * yb + 2.0 * m->p2 * xb;
     const double j10 = 2.0 * xb * yb * dk + 2.0 * m->p2 * xb + 2.0 * m->p1 * yb;
     const double j11 = 1.0 + kr + 2.0 * yb * yb * dk + 6.0 * m->p2 * yb + 2.0 * m->p1 * xb;
     const starcal_identify_spot_ws_t *sp = &ctx->spots[f->spot];
-    e[0] = sp->u_px - (m->cx + xd * m->iu);
-    e[1] = sp->v_px - (m->cy + yd * m->iv);
+    e[0] = sp->u_px - (m->cx + fp.xd * m->iu);
+    e[1] = sp->v_px - (m->cy + fp.yd * m->iv);
     // d(u, v)/ds with d(xb)/ds = f (1/sz, 0, -sx/sz^2), d(yb)/ds = f (0, 1/sz, -sy/sz^2).
     const double fz = m->f * inv_z;
     const double xz = -xb * inv_z;
