@@ -846,6 +846,64 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px
     return used;
 }
 
+// starcal_mat_cholesky on the leading n x n block of the NPAR x NPAR normal matrix (n =
+// FIT_MID or FIT_ALL): the same operations in the same order, so the factor is
+// bit-identical; the rows of the fixed parameters (unit diagonal, no coupling, from
+// normal_eq) are already their own factor, so the reduced fit skips them. With a constant
+// n the loops have fixed lengths. Returns 0 if the block is not positive definite.
+static inline int chol_fit(double a[NPAR * NPAR], int n)
+{
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j <= i; ++j) {
+            double s = a[i * NPAR + j];
+            for (int k = 0; k < j; ++k) {
+                s -= a[i * NPAR + k] * a[j * NPAR + k];
+            }
+            if (i == j) {
+                if (!(s > 0.0) || !isfinite(s)) {
+                    return 0;
+                }
+                a[i * NPAR + i] = sqrt(s);
+            } else {
+                a[i * NPAR + j] = s / a[j * NPAR + j];
+            }
+        }
+    }
+    return 1;
+}
+
+// L y = b for the lower-triangular factor l of chol_fit (starcal_mat_chol_solve's forward
+// half, same operations), the first n components.
+static inline void chol_forward(const double l[NPAR * NPAR], const double b[NPAR],
+                                double y[NPAR], int n)
+{
+    for (int i = 0; i < n; ++i) {
+        double s = b[i];
+        for (int k = 0; k < i; ++k) {
+            s -= l[i * NPAR + k] * y[k];
+        }
+        y[i] = s / l[i * NPAR + i];
+    }
+}
+
+// H x = b through chol_fit's factor (starcal_mat_chol_solve's operations, bit-identical);
+// the fixed parameters' components are 0 (their gradient is 0 and their rows the identity).
+static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NPAR],
+                                  double x[NPAR], int n)
+{
+    chol_forward(l, b, x, n);
+    for (int i = n; i < NPAR; ++i) {
+        x[i] = 0.0;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        double s = x[i];
+        for (int k = i + 1; k < n; ++k) {
+            s -= l[k * NPAR + i] * x[k];
+        }
+        x[i] = s / l[i * NPAR + i];
+    }
+}
+
 // Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns 1 on success (model updated), 0 if the
 // normal matrix is not positive definite or the camera became non-physical (model then
 // left at its last valid state).
@@ -858,11 +916,18 @@ static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t 
         if (normal_eq(ctx, n, robust_px, skip, hm, g) < 2) {
             return 0;
         }
-        if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
-            return 0;
-        }
         double dx[NPAR];
-        starcal_mat_chol_solve(NPAR, hm, g, dx);
+        if (n == FIT_ALL) {
+            if (!chol_fit(hm, FIT_ALL)) {
+                return 0;
+            }
+            chol_fit_solve(hm, g, dx, FIT_ALL);
+        } else {
+            if (!chol_fit(hm, FIT_MID)) {
+                return 0;
+            }
+            chol_fit_solve(hm, g, dx, FIT_MID);
+        }
         // Gauss-Newton decrement sqrt(dx^T H dx) = sqrt(dx^T g): the step's length in the
         // fit's own covariance metric (units of the posterior sigma).
         double dec2 = 0.0;
