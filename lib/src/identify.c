@@ -1022,16 +1022,17 @@ static int loo_linear_one(const starcal_identify_t *ctx, const double hl[NPAR * 
     if (!residual_jac(ctx, &m, k, FIT_ALL, e, jac)) {
         return 0;
     }
-    double hj[2][NPAR];
-    starcal_mat_chol_solve(NPAR, hl, jac[0], hj[0]);
-    starcal_mat_chol_solve(NPAR, hl, jac[1], hj[1]);
+    // A = J H^-1 J^T = Y^T Y with Y = L^-1 J^T (H = L L^T): the forward half of the solve.
+    double y[2][NPAR];
+    chol_forward(hl, jac[0], y[0], FIT_ALL);
+    chol_forward(hl, jac[1], y[1], FIT_ALL);
     double a00 = 0.0;
     double a01 = 0.0;
     double a11 = 0.0;
     for (int i = 0; i < NPAR; ++i) {
-        a00 += jac[0][i] * hj[0][i];
-        a01 += jac[0][i] * hj[1][i];
-        a11 += jac[1][i] * hj[1][i];
+        a00 += y[0][i] * y[0][i];
+        a01 += y[0][i] * y[1][i];
+        a11 += y[1][i] * y[1][i];
     }
     // S = s2 E - A.
     const double s00 = s2 - a00;
@@ -1067,15 +1068,15 @@ static int loo_refit_one(starcal_identify_t *ctx, uint32_t k, double *m2, double
     double jac[2][NPAR];
     int projected = 0;
     if (fit_model(ctx, FIT_ALL, 0.0, k) && normal_eq(ctx, FIT_ALL, 0.0, k, hm, g) >= 2 &&
-        starcal_mat_cholesky(NPAR, hm) == STARCAL_OK) {
+        chol_fit(hm, FIT_ALL)) {
         fit_view_t m;
         fit_view(ctx, &m);
         projected = residual_jac(ctx, &m, k, FIT_ALL, e, jac);
     }
     if (projected) {
         double hj[2][NPAR];
-        starcal_mat_chol_solve(NPAR, hm, jac[0], hj[0]);
-        starcal_mat_chol_solve(NPAR, hm, jac[1], hj[1]);
+        chol_fit_solve(hm, jac[0], hj[0], FIT_ALL);
+        chol_fit_solve(hm, jac[1], hj[1], FIT_ALL);
         double c[2][2];
         for (int a = 0; a < 2; ++a) {
             for (int b = 0; b < 2; ++b) {
@@ -1115,8 +1116,7 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wi
     *ok = 0;
     double hm[NPAR * NPAR];
     double g[NPAR];
-    if (normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) < 2 ||
-        starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
+    if (normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) < 2 || !chol_fit(hm, FIT_ALL)) {
         return worst;
     }
     *ok = 1;
