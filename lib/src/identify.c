@@ -748,7 +748,8 @@ static int residual_jac(const starcal_identify_t *ctx, const fit_view_t *m, uint
 // (w J0_i) e0 + (w J1_i) e1, for the first n parameters. Columns 3 and 4 (cx, cy) of J are
 // the unit vectors, so the cx row and column take w J0 alone and the cy ones w J1 alone:
 // the same values as the full products, which only add exact zeros to them. Called with a
-// constant n, every loop has a fixed length (unrolled and paired by the compiler).
+// constant n, every loop has a fixed length, unrolled and paired by the compiler (the
+// pragma for the distortion rows, which GCC's own heuristics keep a loop: 3 % of verify).
 static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const double jac[2][NPAR],
                               const double e[2], double wgt, int n)
 {
@@ -773,6 +774,7 @@ static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const doub
         row[j] += wgt * jac[1][j];
     }
     row[4] += wgt;
+#pragma GCC unroll 8
     for (int i = 5; i < n; ++i) {
         const double w0 = wgt * jac[0][i];
         const double w1 = wgt * jac[1][i];
