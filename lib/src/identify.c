@@ -632,10 +632,16 @@ static void predict_field(starcal_identify_t *ctx, double margin_px)
     const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
     fit_view_t m;
     fit_view(ctx, &m);
+    // One rotation matrix for the sweep (15 operations a star instead of the quaternion
+    // rotation's 27); it rounds differently in the last bits, which only the gates see.
+    double rm[3][3];
+    starcal_q_to_m3(m.q, rm);
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         starcal_identify_field_ws_t *f = &ctx->field[k];
-        double s[3];
-        rotate_q(m.q, f->r_i, s);
+        const double *r = f->r_i;
+        const double s[3] = {rm[0][0] * r[0] + rm[0][1] * r[1] + rm[0][2] * r[2],
+                             rm[1][0] * r[0] + rm[1][1] * r[1] + rm[1][2] * r[2],
+                             rm[2][0] * r[0] + rm[2][1] * r[1] + rm[2][2] * r[2]};
         f->visible = 0;
         focal_t fp;
         if (focal(&m, s, &fp)) {
