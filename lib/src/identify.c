@@ -858,9 +858,11 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px
 // FIT_MID or FIT_ALL): the same operations in the same order, so the factor is
 // bit-identical; the rows of the fixed parameters (unit diagonal, no coupling, from
 // normal_eq) are already their own factor, so the reduced fit skips them. With a constant
-// n the loops have fixed lengths. Returns 0 if the block is not positive definite.
+// n the loops have fixed lengths and are unrolled (the pragma: GCC's heuristics keep them
+// loops, 5 % of verify). Returns 0 if the block is not positive definite.
 static inline int chol_fit(double a[NPAR * NPAR], int n)
 {
+#pragma GCC unroll 10
     for (int i = 0; i < n; ++i) {
         for (int j = 0; j <= i; ++j) {
             double s = a[i * NPAR + j];
@@ -885,6 +887,7 @@ static inline int chol_fit(double a[NPAR * NPAR], int n)
 static inline void chol_forward(const double l[NPAR * NPAR], const double b[NPAR],
                                 double y[NPAR], int n)
 {
+#pragma GCC unroll 10
     for (int i = 0; i < n; ++i) {
         double s = b[i];
         for (int k = 0; k < i; ++k) {
