@@ -559,18 +559,19 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
     return n;
 }
 
-// The local model as the per-star loops read it, loaded once per sweep (the stores into
-// the normal equations could alias ctx, so the compiler would reload it every star).
+// A model (attitude q and camera) as the per-star loops read it, loaded once per sweep
+// (the stores into the normal equations could alias ctx, so the compiler would reload it
+// every star).
 typedef struct {
-    double q[4];                 // fit_q_si
-    double cx, cy, f, q1, q2, p1, p2; // fit_cam.p
-    double iu, iv;               // inverse pixel pitches [px/mm]
+    double q[4];                      // q_si
+    double cx, cy, f, q1, q2, p1, p2; // camera parameters
+    double iu, iv;                    // inverse pixel pitches [px/mm]
 } fit_view_t;
 
-static void fit_view(const starcal_identify_t *ctx, fit_view_t *m)
+static void model_view(const starcal_camera_t *cam, const double q[4], fit_view_t *m)
 {
-    const starcal_camera_params_t *p = &ctx->fit_cam.p;
-    memcpy(m->q, ctx->fit_q_si, sizeof m->q);
+    const starcal_camera_params_t *p = &cam->p;
+    memcpy(m->q, q, sizeof m->q);
     m->cx = p->cx;
     m->cy = p->cy;
     m->f = p->f_mm;
@@ -578,8 +579,14 @@ static void fit_view(const starcal_identify_t *ctx, fit_view_t *m)
     m->q2 = p->q2;
     m->p1 = p->p1;
     m->p2 = p->p2;
-    m->iu = 1.0 / ctx->fit_cam.pu_mm;
-    m->iv = 1.0 / ctx->fit_cam.pv_mm;
+    m->iu = 1.0 / cam->pu_mm;
+    m->iv = 1.0 / cam->pv_mm;
+}
+
+// The local model (fit_q_si, fit_cam).
+static void fit_view(const starcal_identify_t *ctx, fit_view_t *m)
+{
+    model_view(&ctx->fit_cam, ctx->fit_q_si, m);
 }
 
 // starcal_q_rotate inline: the same operations in the same order (bit-identical), without
@@ -624,6 +631,19 @@ static inline int focal(const fit_view_t *m, const double s[3], focal_t *p)
     return 1;
 }
 
+// Predicted position [px] of direction s (starcal_camera_project's value, bit-identical);
+// 0 if s is behind the camera or not finite (uv then untouched).
+static inline int view_project(const fit_view_t *m, const double s[3], double uv[2])
+{
+    focal_t fp;
+    if (!focal(m, s, &fp)) {
+        return 0;
+    }
+    uv[0] = m->cx + fp.xd * m->iu;
+    uv[1] = m->cy + fp.yd * m->iv;
+    return 1;
+}
+
 // Predict every field star with the current local model; visible = inside the detector
 // grown by margin_px.
 static void predict_field(starcal_identify_t *ctx, double margin_px)
@@ -643,10 +663,7 @@ static void predict_field(starcal_identify_t *ctx, double margin_px)
                              rm[1][0] * r[0] + rm[1][1] * r[1] + rm[1][2] * r[2],
                              rm[2][0] * r[0] + rm[2][1] * r[1] + rm[2][2] * r[2]};
         f->visible = 0;
-        focal_t fp;
-        if (focal(&m, s, &fp)) {
-            f->uv_px[0] = m.cx + fp.xd * m.iu;
-            f->uv_px[1] = m.cy + fp.yd * m.iv;
+        if (view_project(&m, s, f->uv_px)) {
             f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
                           f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
                              ? 1
@@ -982,10 +999,11 @@ static double match_rms_px(const starcal_identify_t *ctx)
         if (ctx->field[k].spot == NONE16) {
             continue;
         }
-        double e[2];
-        double jac[2][NPAR];
-        if (residual_jac(ctx, &m, k, FIT_ALL, e, jac)) {
-            s += e[0] * e[0] + e[1] * e[1];
+        double sv[3];
+        double uv[2];
+        rotate_q(m.q, ctx->field[k].r_i, sv);
+        if (view_project(&m, sv, uv)) {
+            s += dist2_px(&ctx->spots[ctx->field[k].spot], uv);
             ++n;
         }
     }
@@ -1584,6 +1602,8 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
     }
     res->residual_rms_px = match_rms_px(ctx);
     // Nominal-camera residuals at the final attitude.
+    fit_view_t m;
+    model_view(&ctx->cfg.camera, att.q_si, &m);
     double s2 = 0.0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         const uint16_t sj = ctx->field[k].spot;
@@ -1592,8 +1612,8 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
         }
         double s[3];
         double uv[2];
-        starcal_q_rotate(att.q_si, ctx->field[k].r_i, s);
-        if (starcal_camera_project(&ctx->cfg.camera, s, uv, NULL, NULL) == STARCAL_OK) {
+        rotate_q(m.q, ctx->field[k].r_i, s);
+        if (view_project(&m, s, uv)) {
             s2 += dist2_px(&ctx->spots[sj], uv);
         }
         res->star_of_spot[ctx->spots[sj].index] = ctx->field[k].star;
