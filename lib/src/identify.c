@@ -814,14 +814,30 @@ static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const doub
     }
 }
 
+// The field indices of the matches except `skip` (a field index, or n_field for none), in
+// field order, into list; returns their number. A spot has at most one star, so they fit.
+static uint32_t match_list(const starcal_identify_t *ctx, uint32_t skip,
+                           uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS])
+{
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field && n < STARCAL_MAX_IDENTIFY_SPOTS; ++k) {
+        if (k != skip && ctx->field[k].spot != NONE16) {
+            list[n++] = (uint16_t)k;
+        }
+    }
+    return n;
+}
+
 // Normal equations of the MAP fit (Gauss-Newton with Gaussian priors on the intrinsics
 // about the nominal camera, Cauchy weights w = 1/(1 + |e|^2/c^2) against the outliers a
 // loose gate lets in) in the first n parameters; the fixed ones get a unit diagonal and no
 // coupling. Match `skip` (a field index, or n_field for none) is left out. Only the lower
 // triangle of hm is written (all that starcal_mat_cholesky reads; the upper stays 0).
-// Returns the number of matches used.
-static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px,
-                          uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
+// Returns the number of matches used. The matches are the n_list field indices in list
+// (match_list), in field order.
+static uint32_t normal_eq_list(const starcal_identify_t *ctx, int n, double robust_px,
+                               const uint16_t *list, uint32_t n_list, double hm[NPAR * NPAR],
+                               double g[NPAR])
 {
     const double inv_s2 = 1.0 / (ctx->sigma_eff_px * ctx->sigma_eff_px);
     fit_view_t m;
@@ -833,10 +849,8 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px
         g[i] = 0.0;
     }
     uint32_t used = 0;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (k == skip || ctx->field[k].spot == NONE16) {
-            continue;
-        }
+    for (uint32_t i = 0; i < n_list; ++i) {
+        const uint32_t k = list[i];
         double e[2];
         double jac[2][NPAR];
         if (!residual_jac(ctx, &m, k, n, e, jac)) {
@@ -869,6 +883,15 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px
         }
     }
     return used;
+}
+
+// normal_eq_list of the current matches except `skip`.
+static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px,
+                          uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
+{
+    uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
+    const uint32_t n_list = match_list(ctx, skip, list);
+    return normal_eq_list(ctx, n, robust_px, list, n_list, hm, g);
 }
 
 // starcal_mat_cholesky on the leading n x n block of the NPAR x NPAR normal matrix (n =
@@ -940,8 +963,11 @@ static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t 
     double hm[NPAR * NPAR];
     double g[NPAR];
     ctx->fit_converged = 0;
+    // The matches do not change during the fit: listed once for all its iterations.
+    uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
+    const uint32_t n_list = match_list(ctx, skip, list);
     for (int it = 0; it < FIT_MAX_IT; ++it) {
-        if (normal_eq(ctx, n, robust_px, skip, hm, g) < 2) {
+        if (normal_eq_list(ctx, n, robust_px, list, n_list, hm, g) < 2) {
             return 0;
         }
         double dx[NPAR];
