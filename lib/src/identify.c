@@ -939,6 +939,7 @@ static inline void chol_forward(const double l[NPAR * NPAR], const double b[NPAR
 
 // H x = b through chol_fit's factor (starcal_mat_chol_solve's operations, bit-identical);
 // the fixed parameters' components are 0 (their gradient is 0 and their rows the identity).
+// Unrolled as chol_fit.
 static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NPAR],
                                   double x[NPAR], int n)
 {
@@ -946,6 +947,7 @@ static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NP
     for (int i = n; i < NPAR; ++i) {
         x[i] = 0.0;
     }
+#pragma GCC unroll 10
     for (int i = n - 1; i >= 0; --i) {
         double s = x[i];
         for (int k = i + 1; k < n; ++k) {
