@@ -779,19 +779,19 @@ static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const doub
     for (int i = 0; i < 3; ++i) {
         const double w0 = wgt * jac[0][i];
         const double w1 = wgt * jac[1][i];
-        double *row = &hm[i * NPAR];
+        double *row = &hm[(size_t)i * NPAR];
         g[i] += w0 * e[0] + w1 * e[1];
         for (int j = 0; j <= i; ++j) {
             row[j] += w0 * jac[0][j] + w1 * jac[1][j];
         }
     }
-    double *row = &hm[3 * NPAR];
+    double *row = &hm[(size_t)3 * NPAR];
     g[3] += wgt * e[0];
     for (int j = 0; j < 3; ++j) {
         row[j] += wgt * jac[0][j];
     }
     row[3] += wgt;
-    row = &hm[4 * NPAR];
+    row = &hm[(size_t)4 * NPAR];
     g[4] += wgt * e[1];
     for (int j = 0; j < 3; ++j) {
         row[j] += wgt * jac[1][j];
@@ -801,7 +801,7 @@ static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const doub
     for (int i = 5; i < n; ++i) {
         const double w0 = wgt * jac[0][i];
         const double w1 = wgt * jac[1][i];
-        row = &hm[i * NPAR];
+        row = &hm[(size_t)i * NPAR];
         g[i] += w0 * e[0] + w1 * e[1];
         for (int j = 0; j < 3; ++j) {
             row[j] += w0 * jac[0][j] + w1 * jac[1][j];
