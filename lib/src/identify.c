@@ -957,9 +957,9 @@ static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NP
     }
 }
 
-// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns 1 on success (model updated), 0 if the
-// normal matrix is not positive definite or the camera became non-physical (model then
-// left at its last valid state).
+// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns
+// 1 on success (model updated), 0 if the normal matrix is not positive definite or the
+// camera became non-physical (model then left at its last valid state).
 static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
 {
     double hm[NPAR * NPAR];
