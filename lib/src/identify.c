@@ -16,12 +16,10 @@
 #define NPAR 10 // local fit: rotation (3) + intrinsics (cx, cy, f, q1, q2, p1, p2)
 #define SQRT2 1.41421356237309504880
 
-// Parameter masks of the local fit (bit i = parameter i of x).
-#define FIT_ATT 0x007u
-#define FIT_PP 0x018u
-#define FIT_F 0x020u
-#define FIT_DIST 0x3C0u
-#define FIT_ALL 0x3FFu
+// Free parameters of the local fit: always the first n of x = (dtheta, cx, cy, f, q1, q2,
+// p1, p2), so a fit of fewer than NPAR skips the trailing (distortion) columns outright.
+#define FIT_MID 6 // attitude, principal point, focal length
+#define FIT_ALL NPAR
 
 // Gauss-Newton iterations per local fit, and the step (in prior sigmas / radians) below
 // which it stops early.
@@ -456,56 +454,6 @@ static int vis_bucket(const starcal_identify_t *ctx, double u)
                               : (int)b);
 }
 
-// Predict every field star with the current local model; visible = inside the detector
-// grown by margin_px.
-static void predict_field(starcal_identify_t *ctx, double margin_px)
-{
-    const double w = (double)ctx->cfg.camera.width_px - 0.5 + margin_px;
-    const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        starcal_identify_field_ws_t *f = &ctx->field[k];
-        double s[3];
-        starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
-        f->visible = 0;
-        if (starcal_camera_project(&ctx->fit_cam, s, f->uv_px, NULL, NULL) == STARCAL_OK) {
-            f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
-                          f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
-                             ? 1
-                             : 0;
-        }
-    }
-    // The visible stars by column bucket (counting sort: the visible u lie in
-    // (u0, w), STARCAL_IDENTIFY_VIS_BUCKETS equal buckets), for match_field's band search.
-    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
-    const double u0 = -0.5 - margin_px;
-    ctx->vis_u0 = u0;
-    ctx->vis_bw = (w - u0) / (double)NB;
-    uint16_t *start = ctx->vis_start;
-    for (int b = 0; b <= NB; ++b) {
-        start[b] = 0;
-    }
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (ctx->field[k].visible) {
-            start[vis_bucket(ctx, ctx->field[k].uv_px[0]) + 1]++;
-        }
-    }
-    for (int b = 0; b < NB; ++b) {
-        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
-    }
-    // Fill with start[] as running positions shifted by one bucket, then they are the
-    // bucket starts again.
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (ctx->field[k].visible) {
-            const int b = vis_bucket(ctx, ctx->field[k].uv_px[0]);
-            ctx->vis_order[start[b]++] = (uint16_t)k;
-        }
-    }
-    for (int b = NB; b > 0; --b) {
-        start[b] = start[b - 1];
-    }
-    start[0] = 0;
-}
-
 // Column bucket of u in the spot index (STARCAL_IDENTIFY_VIS_BUCKETS equal buckets over
 // the detector's columns, clamped; truncation = floor where it matters, as vis_bucket).
 static int spot_bucket(const starcal_identify_t *ctx, double u)
@@ -650,45 +598,289 @@ static uint32_t match_field(starcal_identify_t *ctx, double gate_px, double grow
     return n;
 }
 
-// Residual (measured - predicted) of field star k with its spot, and the Jacobian of the
-// prediction with respect to x = (dtheta, cx, cy, f, q1, q2, p1, p2), where the attitude is
-// perturbed as C = exp([dtheta x]) C0, so ds/d(dtheta) = -[s x].
-static int residual_jac(const starcal_identify_t *ctx, uint32_t k, double e[2],
-                        double jac[2][NPAR])
+// A model (attitude q and camera) as the per-star loops read it, loaded once per sweep
+// (the stores into the normal equations could alias ctx, so the compiler would reload it
+// every star).
+typedef struct {
+    double q[4];                      // q_si
+    double cx, cy, f, q1, q2, p1, p2; // camera parameters
+    double iu, iv;                    // inverse pixel pitches [px/mm]
+} fit_view_t;
+
+static void model_view(const starcal_camera_t *cam, const double q[4], fit_view_t *m)
+{
+    const starcal_camera_params_t *p = &cam->p;
+    memcpy(m->q, q, sizeof m->q);
+    m->cx = p->cx;
+    m->cy = p->cy;
+    m->f = p->f_mm;
+    m->q1 = p->q1;
+    m->q2 = p->q2;
+    m->p1 = p->p1;
+    m->p2 = p->p2;
+    m->iu = 1.0 / cam->pu_mm;
+    m->iv = 1.0 / cam->pv_mm;
+}
+
+// The local model (fit_q_si, fit_cam).
+static void fit_view(const starcal_identify_t *ctx, fit_view_t *m)
+{
+    model_view(&ctx->fit_cam, ctx->fit_q_si, m);
+}
+
+// starcal_q_rotate inline: the same operations in the same order (bit-identical), without
+// the call in the loops that run it for every star of every fit iteration.
+static inline void rotate_q(const double q[4], const double v[3], double out[3])
+{
+    const double t0 = (q[2] * v[2] - q[3] * v[1]) * 2.0;
+    const double t1 = (q[3] * v[0] - q[1] * v[2]) * 2.0;
+    const double t2 = (q[1] * v[1] - q[2] * v[0]) * 2.0;
+    const double u0 = q[2] * t2 - q[3] * t1;
+    const double u1 = q[3] * t0 - q[1] * t2;
+    const double u2 = q[1] * t1 - q[2] * t0;
+    out[0] = v[0] + q[0] * t0 + u0;
+    out[1] = v[1] + q[0] * t1 + u1;
+    out[2] = v[2] + q[0] * t2 + u2;
+}
+
+// The pinhole and Brown-Conrady part of starcal_camera_project (CONVENTIONS §3) for the
+// local model, with the same operations in the same order (bit-identical): the ideal
+// focal-plane point (xb, yb) of direction s [mm], r2 = xb^2 + yb^2, the radial factor kr
+// and the distorted point (xd, yd) [mm]. 0 if s is behind the camera or not finite.
+typedef struct {
+    double inv_z, xb, yb, r2, kr, xd, yd;
+} focal_t;
+
+static inline int focal(const fit_view_t *m, const double s[3], focal_t *p)
+{
+    if (!(s[2] > 0.0) || !isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2])) {
+        return 0;
+    }
+    p->inv_z = 1.0 / s[2];
+    const double xb = m->f * s[0] * p->inv_z;
+    const double yb = m->f * s[1] * p->inv_z;
+    const double r2 = xb * xb + yb * yb;
+    const double kr = m->q1 * r2 + m->q2 * r2 * r2;
+    p->xb = xb;
+    p->yb = yb;
+    p->r2 = r2;
+    p->kr = kr;
+    p->xd = xb + xb * kr + m->p1 * (r2 + 2.0 * xb * xb) + 2.0 * m->p2 * xb * yb;
+    p->yd = yb + yb * kr + m->p2 * (r2 + 2.0 * yb * yb) + 2.0 * m->p1 * xb * yb;
+    return 1;
+}
+
+// Predicted position [px] of direction s (starcal_camera_project's value, bit-identical);
+// 0 if s is behind the camera or not finite (uv then untouched).
+static inline int view_project(const fit_view_t *m, const double s[3], double uv[2])
+{
+    focal_t fp;
+    if (!focal(m, s, &fp)) {
+        return 0;
+    }
+    uv[0] = m->cx + fp.xd * m->iu;
+    uv[1] = m->cy + fp.yd * m->iv;
+    return 1;
+}
+
+// Predict every field star with the current local model; visible = inside the detector
+// grown by margin_px.
+static void predict_field(starcal_identify_t *ctx, double margin_px)
+{
+    const double w = (double)ctx->cfg.camera.width_px - 0.5 + margin_px;
+    const double h = (double)ctx->cfg.camera.height_px - 0.5 + margin_px;
+    fit_view_t m;
+    fit_view(ctx, &m);
+    // One rotation matrix for the sweep (15 operations a star instead of the quaternion
+    // rotation's 27); it rounds differently in the last bits, which only the gates see.
+    double rm[3][3];
+    starcal_q_to_m3(m.q, rm);
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        starcal_identify_field_ws_t *f = &ctx->field[k];
+        const double *r = f->r_i;
+        const double s[3] = {rm[0][0] * r[0] + rm[0][1] * r[1] + rm[0][2] * r[2],
+                             rm[1][0] * r[0] + rm[1][1] * r[1] + rm[1][2] * r[2],
+                             rm[2][0] * r[0] + rm[2][1] * r[1] + rm[2][2] * r[2]};
+        f->visible = 0;
+        if (view_project(&m, s, f->uv_px)) {
+            f->visible = (f->uv_px[0] > -0.5 - margin_px && f->uv_px[0] < w &&
+                          f->uv_px[1] > -0.5 - margin_px && f->uv_px[1] < h)
+                             ? 1
+                             : 0;
+        }
+    }
+    // The visible stars by column bucket (counting sort: the visible u lie in
+    // (u0, w), STARCAL_IDENTIFY_VIS_BUCKETS equal buckets), for match_field's band search.
+    enum { NB = STARCAL_IDENTIFY_VIS_BUCKETS };
+    const double u0 = -0.5 - margin_px;
+    ctx->vis_u0 = u0;
+    ctx->vis_bw = (w - u0) / (double)NB;
+    uint16_t *start = ctx->vis_start;
+    for (int b = 0; b <= NB; ++b) {
+        start[b] = 0;
+    }
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            start[vis_bucket(ctx, ctx->field[k].uv_px[0]) + 1]++;
+        }
+    }
+    for (int b = 0; b < NB; ++b) {
+        start[b + 1] = (uint16_t)(start[b + 1] + start[b]);
+    }
+    // Fill with start[] as running positions shifted by one bucket, then they are the
+    // bucket starts again.
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        if (ctx->field[k].visible) {
+            const int b = vis_bucket(ctx, ctx->field[k].uv_px[0]);
+            ctx->vis_order[start[b]++] = (uint16_t)k;
+        }
+    }
+    for (int b = NB; b > 0; --b) {
+        start[b] = start[b - 1];
+    }
+    start[0] = 0;
+}
+
+// Residual (measured - predicted) of field star k with its spot, and the first n columns
+// (FIT_MID or FIT_ALL) of the Jacobian of the prediction with respect to x = (dtheta, cx,
+// cy, f, q1, q2, p1, p2), where the attitude is perturbed as C = exp([dtheta x]) C0, so
+// ds/d(dtheta) = -[s x]. The projection is starcal_camera_project's (CONVENTIONS §3) with
+// the same operations in the same order, so the fits are bit-identical to it; written out
+// here without its NULL tests and the products with its Jacobians' structural zeros
+// (d(xb, yb)/ds and d(u, v)/d(cx, cy)), which only ever add or multiply an exact 0 or 1.
+static int residual_jac(const starcal_identify_t *ctx, const fit_view_t *m, uint32_t k,
+                        int n, double e[2], double jac[2][NPAR])
 {
     const starcal_identify_field_ws_t *f = &ctx->field[k];
     double s[3];
-    double uv[2];
-    double dp[2][7];
-    double ds[2][3];
-    starcal_q_rotate(ctx->fit_q_si, f->r_i, s);
-    if (starcal_camera_project(&ctx->fit_cam, s, uv, dp, ds) != STARCAL_OK) {
+    rotate_q(m->q, f->r_i, s);
+    focal_t fp;
+    if (!focal(m, s, &fp)) {
         return 0;
     }
+    const double inv_z = fp.inv_z;
+    const double xb = fp.xb;
+    const double yb = fp.yb;
+    const double r2 = fp.r2;
+    const double kr = fp.kr;
+    const double dk = m->q1 + 2.0 * m->q2 * r2; // dk/d(r2)
+    // d(xb + dx, yb + dy)/d(xb, yb).
+    const double j00 = 1.0 + kr + 2.0 * xb * xb * dk + 6.0 * m->p1 * xb + 2.0 * m->p2 * yb;
+    const double j01 = 2.0 * xb * yb * dk + 2.0 * m->p1 * yb + 2.0 * m->p2 * xb;
+    const double j10 = 2.0 * xb * yb * dk + 2.0 * m->p2 * xb + 2.0 * m->p1 * yb;
+    const double j11 = 1.0 + kr + 2.0 * yb * yb * dk + 6.0 * m->p2 * yb + 2.0 * m->p1 * xb;
     const starcal_identify_spot_ws_t *sp = &ctx->spots[f->spot];
-    e[0] = sp->u_px - uv[0];
-    e[1] = sp->v_px - uv[1];
+    e[0] = sp->u_px - (m->cx + fp.xd * m->iu);
+    e[1] = sp->v_px - (m->cy + fp.yd * m->iv);
+    // d(u, v)/ds with d(xb)/ds = f (1/sz, 0, -sx/sz^2), d(yb)/ds = f (0, 1/sz, -sy/sz^2).
+    const double fz = m->f * inv_z;
+    const double xz = -xb * inv_z;
+    const double yz = -yb * inv_z;
+    const double ds0[3] = {j00 * fz * m->iu, j01 * fz * m->iu, (j00 * xz + j01 * yz) * m->iu};
+    const double ds1[3] = {j10 * fz * m->iv, j11 * fz * m->iv, (j10 * xz + j11 * yz) * m->iv};
     // -ds [s x], written out (the same sums as the product with the skew matrix).
-    for (int a = 0; a < 2; ++a) {
-        jac[a][0] = ds[a][2] * s[1] - ds[a][1] * s[2];
-        jac[a][1] = ds[a][0] * s[2] - ds[a][2] * s[0];
-        jac[a][2] = ds[a][1] * s[0] - ds[a][0] * s[1];
-        for (int c = 0; c < 7; ++c) {
-            jac[a][3 + c] = dp[a][c];
-        }
+    jac[0][0] = ds0[2] * s[1] - ds0[1] * s[2];
+    jac[0][1] = ds0[0] * s[2] - ds0[2] * s[0];
+    jac[0][2] = ds0[1] * s[0] - ds0[0] * s[1];
+    jac[1][0] = ds1[2] * s[1] - ds1[1] * s[2];
+    jac[1][1] = ds1[0] * s[2] - ds1[2] * s[0];
+    jac[1][2] = ds1[1] * s[0] - ds1[0] * s[1];
+    jac[0][3] = 1.0;
+    jac[0][4] = 0.0;
+    jac[1][3] = 0.0;
+    jac[1][4] = 1.0;
+    // d(xb, yb)/df = (xb, yb)/f.
+    jac[0][5] = (j00 * xb + j01 * yb) / m->f * m->iu;
+    jac[1][5] = (j10 * xb + j11 * yb) / m->f * m->iv;
+    if (n == FIT_ALL) {
+        const double xy2 = 2.0 * xb * yb;
+        jac[0][6] = xb * r2 * m->iu;
+        jac[0][7] = xb * r2 * r2 * m->iu;
+        jac[0][8] = (r2 + 2.0 * xb * xb) * m->iu;
+        jac[0][9] = xy2 * m->iu;
+        jac[1][6] = yb * r2 * m->iv;
+        jac[1][7] = yb * r2 * r2 * m->iv;
+        jac[1][8] = xy2 * m->iv;
+        jac[1][9] = (r2 + 2.0 * yb * yb) * m->iv;
     }
     return 1;
 }
 
+// Row i of the normal matrix gains (w J0_i) J0_j + (w J1_i) J1_j, j <= i, and the gradient
+// (w J0_i) e0 + (w J1_i) e1, for the first n parameters. Columns 3 and 4 (cx, cy) of J are
+// the unit vectors, so the cx row and column take w J0 alone and the cy ones w J1 alone:
+// the same values as the full products, which only add exact zeros to them. Called with a
+// constant n, every loop has a fixed length, unrolled and paired by the compiler (the
+// pragma for the distortion rows, which GCC's own heuristics keep a loop: 3 % of verify).
+static inline void normal_add(double hm[NPAR * NPAR], double g[NPAR], const double jac[2][NPAR],
+                              const double e[2], double wgt, int n)
+{
+    for (int i = 0; i < 3; ++i) {
+        const double w0 = wgt * jac[0][i];
+        const double w1 = wgt * jac[1][i];
+        double *row = &hm[(size_t)i * NPAR];
+        g[i] += w0 * e[0] + w1 * e[1];
+        for (int j = 0; j <= i; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+    }
+    double *row = &hm[(size_t)3 * NPAR];
+    g[3] += wgt * e[0];
+    for (int j = 0; j < 3; ++j) {
+        row[j] += wgt * jac[0][j];
+    }
+    row[3] += wgt;
+    row = &hm[(size_t)4 * NPAR];
+    g[4] += wgt * e[1];
+    for (int j = 0; j < 3; ++j) {
+        row[j] += wgt * jac[1][j];
+    }
+    row[4] += wgt;
+#pragma GCC unroll 8
+    for (int i = 5; i < n; ++i) {
+        const double w0 = wgt * jac[0][i];
+        const double w1 = wgt * jac[1][i];
+        row = &hm[(size_t)i * NPAR];
+        g[i] += w0 * e[0] + w1 * e[1];
+        for (int j = 0; j < 3; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+        row[3] += w0;
+        row[4] += w1;
+        for (int j = 5; j <= i; ++j) {
+            row[j] += w0 * jac[0][j] + w1 * jac[1][j];
+        }
+    }
+}
+
+// The field indices of the matches except `skip` (a field index, or n_field for none), in
+// field order, into list; returns their number. A spot has at most one star, so they fit.
+static uint32_t match_list(const starcal_identify_t *ctx, uint32_t skip,
+                           uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS])
+{
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field && n < STARCAL_MAX_IDENTIFY_SPOTS; ++k) {
+        if (k != skip && ctx->field[k].spot != NONE16) {
+            list[n++] = (uint16_t)k;
+        }
+    }
+    return n;
+}
+
 // Normal equations of the MAP fit (Gauss-Newton with Gaussian priors on the intrinsics
 // about the nominal camera, Cauchy weights w = 1/(1 + |e|^2/c^2) against the outliers a
-// loose gate lets in). Fixed parameters get a unit diagonal and no coupling. Match
-// `skip` (a field index, or n_field for none) is left out. Only the lower triangle of hm
-// is written (the upper stays 0). Returns the number of matches used.
-static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double robust_px,
-                          uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
+// loose gate lets in) in the first n parameters; the fixed ones get a unit diagonal and no
+// coupling. Match `skip` (a field index, or n_field for none) is left out. Only the lower
+// triangle of hm is written (all that starcal_mat_cholesky reads; the upper stays 0).
+// Returns the number of matches used. The matches are the n_list field indices in list
+// (match_list), in field order.
+static uint32_t normal_eq_list(const starcal_identify_t *ctx, int n, double robust_px,
+                               const uint16_t *list, uint32_t n_list, double hm[NPAR * NPAR],
+                               double g[NPAR])
 {
     const double inv_s2 = 1.0 / (ctx->sigma_eff_px * ctx->sigma_eff_px);
+    fit_view_t m;
+    fit_view(ctx, &m);
     for (int i = 0; i < NPAR * NPAR; ++i) {
         hm[i] = 0.0;
     }
@@ -696,40 +888,21 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
         g[i] = 0.0;
     }
     uint32_t used = 0;
-    for (uint32_t k = 0; k < ctx->n_field; ++k) {
-        if (k == skip || ctx->field[k].spot == NONE16) {
-            continue;
-        }
+    for (uint32_t i = 0; i < n_list; ++i) {
+        const uint32_t k = list[i];
         double e[2];
         double jac[2][NPAR];
-        if (!residual_jac(ctx, k, e, jac)) {
+        if (!residual_jac(ctx, &m, k, n, e, jac)) {
             continue;
         }
         double wgt = inv_s2;
         if (robust_px > 0.0) {
             wgt /= 1.0 + (e[0] * e[0] + e[1] * e[1]) / (robust_px * robust_px);
         }
-        // Lower triangle only (all that starcal_mat_cholesky reads), both residual rows in
-        // one sweep; the full mask (most calls) without the per-entry test.
-        for (int i = 0; i < NPAR; ++i) {
-            if (!((mask >> i) & 1u)) {
-                continue;
-            }
-            const double w0 = wgt * jac[0][i];
-            const double w1 = wgt * jac[1][i];
-            g[i] += w0 * e[0] + w1 * e[1];
-            double *row = &hm[(size_t)i * NPAR];
-            if (mask == FIT_ALL) {
-                for (int j = 0; j <= i; ++j) {
-                    row[j] += w0 * jac[0][j] + w1 * jac[1][j];
-                }
-            } else {
-                for (int j = 0; j <= i; ++j) {
-                    if ((mask >> j) & 1u) {
-                        row[j] += w0 * jac[0][j] + w1 * jac[1][j];
-                    }
-                }
-            }
+        if (n == FIT_ALL) {
+            normal_add(hm, g, (const double(*)[NPAR])jac, e, wgt, FIT_ALL);
+        } else {
+            normal_add(hm, g, (const double(*)[NPAR])jac, e, wgt, FIT_MID);
         }
         ++used;
     }
@@ -738,7 +911,7 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     model_params(ctx, p);
     starcal_camera_params_to_array(&ctx->cfg.camera.p, p0);
     for (int i = 0; i < NPAR; ++i) {
-        if (!((mask >> i) & 1u)) {
+        if (i >= n) {
             hm[i * NPAR + i] = 1.0;
             continue;
         }
@@ -751,23 +924,105 @@ static uint32_t normal_eq(const starcal_identify_t *ctx, uint32_t mask, double r
     return used;
 }
 
-// Gauss-Newton on the local model. Returns 1 on success (model updated), 0 if the
-// normal matrix is not positive definite or the camera became non-physical (model then
-// left at its last valid state).
-static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, uint32_t skip)
+// normal_eq_list of the current matches except `skip`.
+static uint32_t normal_eq(const starcal_identify_t *ctx, int n, double robust_px,
+                          uint32_t skip, double hm[NPAR * NPAR], double g[NPAR])
+{
+    uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
+    const uint32_t n_list = match_list(ctx, skip, list);
+    return normal_eq_list(ctx, n, robust_px, list, n_list, hm, g);
+}
+
+// starcal_mat_cholesky on the leading n x n block of the NPAR x NPAR normal matrix (n =
+// FIT_MID or FIT_ALL): the same operations in the same order, so the factor is
+// bit-identical; the rows of the fixed parameters (unit diagonal, no coupling, from
+// normal_eq) are already their own factor, so the reduced fit skips them. With a constant
+// n the loops have fixed lengths and are unrolled (the pragma: GCC's heuristics keep them
+// loops, 5 % of verify). Returns 0 if the block is not positive definite.
+static inline int chol_fit(double a[NPAR * NPAR], int n)
+{
+#pragma GCC unroll 10
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j <= i; ++j) {
+            double s = a[i * NPAR + j];
+            for (int k = 0; k < j; ++k) {
+                s -= a[i * NPAR + k] * a[j * NPAR + k];
+            }
+            if (i == j) {
+                if (!(s > 0.0) || !isfinite(s)) {
+                    return 0;
+                }
+                a[i * NPAR + i] = sqrt(s);
+            } else {
+                a[i * NPAR + j] = s / a[j * NPAR + j];
+            }
+        }
+    }
+    return 1;
+}
+
+// L y = b for the lower-triangular factor l of chol_fit (starcal_mat_chol_solve's forward
+// half, same operations), the first n components.
+static inline void chol_forward(const double l[NPAR * NPAR], const double b[NPAR],
+                                double y[NPAR], int n)
+{
+#pragma GCC unroll 10
+    for (int i = 0; i < n; ++i) {
+        double s = b[i];
+        for (int k = 0; k < i; ++k) {
+            s -= l[i * NPAR + k] * y[k];
+        }
+        y[i] = s / l[i * NPAR + i];
+    }
+}
+
+// H x = b through chol_fit's factor (starcal_mat_chol_solve's operations, bit-identical);
+// the fixed parameters' components are 0 (their gradient is 0 and their rows the identity).
+// Unrolled as chol_fit.
+static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NPAR],
+                                  double x[NPAR], int n)
+{
+    chol_forward(l, b, x, n);
+    for (int i = n; i < NPAR; ++i) {
+        x[i] = 0.0;
+    }
+#pragma GCC unroll 10
+    for (int i = n - 1; i >= 0; --i) {
+        double s = x[i];
+        for (int k = i + 1; k < n; ++k) {
+            s -= l[k * NPAR + i] * x[k];
+        }
+        x[i] = s / l[i * NPAR + i];
+    }
+}
+
+// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns
+// 1 on success (model updated), 0 if the normal matrix is not positive definite or the
+// camera became non-physical (model then left at its last valid state).
+static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
 {
     double hm[NPAR * NPAR];
     double g[NPAR];
     ctx->fit_converged = 0;
+    // The matches do not change during the fit: listed once for all its iterations.
+    uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
+    const uint32_t n_list = match_list(ctx, skip, list);
     for (int it = 0; it < FIT_MAX_IT; ++it) {
-        if (normal_eq(ctx, mask, robust_px, skip, hm, g) < 2) {
-            return 0;
-        }
-        if (starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
+        if (normal_eq_list(ctx, n, robust_px, list, n_list, hm, g) < 2) {
             return 0;
         }
         double dx[NPAR];
-        starcal_mat_chol_solve(NPAR, hm, g, dx);
+        if (n == FIT_ALL) {
+            if (!chol_fit(hm, FIT_ALL)) {
+                return 0;
+            }
+            chol_fit_solve(hm, g, dx, FIT_ALL);
+        } else {
+            if (!chol_fit(hm, FIT_MID)) {
+                return 0;
+            }
+            chol_fit_solve(hm, g, dx, FIT_MID);
+        }
         // Gauss-Newton decrement sqrt(dx^T H dx) = sqrt(dx^T g): the step's length in the
         // fit's own covariance metric (units of the posterior sigma).
         double dec2 = 0.0;
@@ -803,16 +1058,19 @@ static int fit_model(starcal_identify_t *ctx, uint32_t mask, double robust_px, u
 
 static double match_rms_px(const starcal_identify_t *ctx)
 {
+    fit_view_t m;
+    fit_view(ctx, &m);
     double s = 0.0;
     uint32_t n = 0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         if (ctx->field[k].spot == NONE16) {
             continue;
         }
-        double e[2];
-        double jac[2][NPAR];
-        if (residual_jac(ctx, k, e, jac)) {
-            s += e[0] * e[0] + e[1] * e[1];
+        double sv[3];
+        double uv[2];
+        rotate_q(m.q, ctx->field[k].r_i, sv);
+        if (view_project(&m, sv, uv)) {
+            s += dist2_px(&ctx->spots[ctx->field[k].spot], uv);
             ++n;
         }
     }
@@ -855,19 +1113,22 @@ static int loo_linear_one(const starcal_identify_t *ctx, const double hl[NPAR * 
     const double s2 = ctx->sigma_eff_px * ctx->sigma_eff_px;
     double e[2];
     double jac[2][NPAR];
-    if (!residual_jac(ctx, k, e, jac)) {
+    fit_view_t m;
+    fit_view(ctx, &m);
+    if (!residual_jac(ctx, &m, k, FIT_ALL, e, jac)) {
         return 0;
     }
-    double hj[2][NPAR];
-    starcal_mat_chol_solve(NPAR, hl, jac[0], hj[0]);
-    starcal_mat_chol_solve(NPAR, hl, jac[1], hj[1]);
+    // A = J H^-1 J^T = Y^T Y with Y = L^-1 J^T (H = L L^T): the forward half of the solve.
+    double y[2][NPAR];
+    chol_forward(hl, jac[0], y[0], FIT_ALL);
+    chol_forward(hl, jac[1], y[1], FIT_ALL);
     double a00 = 0.0;
     double a01 = 0.0;
     double a11 = 0.0;
     for (int i = 0; i < NPAR; ++i) {
-        a00 += jac[0][i] * hj[0][i];
-        a01 += jac[0][i] * hj[1][i];
-        a11 += jac[1][i] * hj[1][i];
+        a00 += y[0][i] * y[0][i];
+        a01 += y[0][i] * y[1][i];
+        a11 += y[1][i] * y[1][i];
     }
     // S = s2 E - A.
     const double s00 = s2 - a00;
@@ -901,11 +1162,17 @@ static int loo_refit_one(starcal_identify_t *ctx, uint32_t k, double *m2, double
     double g[NPAR];
     double e[2];
     double jac[2][NPAR];
+    int projected = 0;
     if (fit_model(ctx, FIT_ALL, 0.0, k) && normal_eq(ctx, FIT_ALL, 0.0, k, hm, g) >= 2 &&
-        starcal_mat_cholesky(NPAR, hm) == STARCAL_OK && residual_jac(ctx, k, e, jac)) {
+        chol_fit(hm, FIT_ALL)) {
+        fit_view_t m;
+        fit_view(ctx, &m);
+        projected = residual_jac(ctx, &m, k, FIT_ALL, e, jac);
+    }
+    if (projected) {
         double hj[2][NPAR];
-        starcal_mat_chol_solve(NPAR, hm, jac[0], hj[0]);
-        starcal_mat_chol_solve(NPAR, hm, jac[1], hj[1]);
+        chol_fit_solve(hm, jac[0], hj[0], FIT_ALL);
+        chol_fit_solve(hm, jac[1], hj[1], FIT_ALL);
         double c[2][2];
         for (int a = 0; a < 2; ++a) {
             for (int b = 0; b < 2; ++b) {
@@ -945,8 +1212,7 @@ static uint32_t loo_worst(starcal_identify_t *ctx, int width_bound, uint32_t *wi
     *ok = 0;
     double hm[NPAR * NPAR];
     double g[NPAR];
-    if (normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) < 2 ||
-        starcal_mat_cholesky(NPAR, hm) != STARCAL_OK) {
+    if (normal_eq(ctx, FIT_ALL, 0.0, ctx->n_field, hm, g) < 2 || !chol_fit(hm, FIT_ALL)) {
         return worst;
     }
     *ok = 1;
@@ -1273,7 +1539,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // own solution (one step below FIT_DEC_TOL) and predict the same matches.
     for (int pass = 0; pass < 2; ++pass) {
         snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_ATT | FIT_F | FIT_PP, ctx->gate_mid_px, ctx->n_field)) {
+        if (!fit_model(ctx, FIT_MID, ctx->gate_mid_px, ctx->n_field)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_mid_px);
@@ -1405,6 +1671,8 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
     }
     res->residual_rms_px = match_rms_px(ctx);
     // Nominal-camera residuals at the final attitude.
+    fit_view_t m;
+    model_view(&ctx->cfg.camera, att.q_si, &m);
     double s2 = 0.0;
     for (uint32_t k = 0; k < ctx->n_field; ++k) {
         const uint16_t sj = ctx->field[k].spot;
@@ -1413,8 +1681,8 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
         }
         double s[3];
         double uv[2];
-        starcal_q_rotate(att.q_si, ctx->field[k].r_i, s);
-        if (starcal_camera_project(&ctx->cfg.camera, s, uv, NULL, NULL) == STARCAL_OK) {
+        rotate_q(m.q, ctx->field[k].r_i, s);
+        if (view_project(&m, s, uv)) {
             s2 += dist2_px(&ctx->spots[sj], uv);
         }
         res->star_of_spot[ctx->spots[sj].index] = ctx->field[k].star;
