@@ -201,6 +201,8 @@ typedef struct starcal_identify_spot_ws {
     double s_s[3];  /**< nominal-camera unit vector in S */
     double u_px;    /**< column [px] */
     double v_px;    /**< row [px] */
+    double rho;     /**< bound on its radius from the true principal point over the
+                         corner radius, <= 1 (the distortion tolerance's scale) */
     float flux;     /**< flux for brightness order */
     uint16_t valid; /**< 1 if it unprojected */
     uint16_t index; /**< position in the caller's list */
@@ -246,6 +248,8 @@ typedef struct starcal_identify {
     uint32_t n_field;
     uint16_t field_idx[STARCAL_MAX_IDENTIFY_FIELD];
     uint16_t prev_spot[STARCAL_MAX_IDENTIFY_FIELD]; /**< matches before a verify round */
+    uint16_t kept_spot[STARCAL_MAX_IDENTIFY_FIELD]; /**< accepted matches while a
+                                    verification tries to recover more */
     starcal_identify_pair_t pairs_ij[STARCAL_MAX_IDENTIFY_PAIRS];
     starcal_identify_pair_t pairs_ik[STARCAL_MAX_IDENTIFY_PAIRS];
     uint16_t head[STARCAL_MAX_IDENTIFY_STARS];   /**< join: first partner entry per star */

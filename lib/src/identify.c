@@ -36,6 +36,9 @@
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
+// Matches one verification records as removed in its two acceptance rounds (photometric,
+// chi-square and width removals of accept_stage; more are still removed, not recorded).
+#define VERIFY_MAX_REMOVED 64
 // Leave-one-out: a match whose linearised chi-square or prediction width lies within this
 // factor of its threshold is re-judged by the exact nonlinear refit (loo_worst).
 #define LOO_BAND 2.0
@@ -396,6 +399,19 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
 
 // ---- spots ------------------------------------------------------------------------------
 
+// A spot's distortion scale rho: its radius from the principal point over the corner
+// radius r_max, both moved by the principal-point tolerance the unfavourable way (the
+// true centre may lie sqrt(2) pp_tol_px away: the tolerance bounds each axis), at most 1.
+static double spot_rho(const starcal_identify_t *ctx, double u, double v)
+{
+    const double du = u - ctx->cfg.camera.p.cx;
+    const double dv = v - ctx->cfg.camera.p.cy;
+    const double shift = SQRT2 * ctx->cfg.pp_tol_px;
+    const double den = ctx->r_max_px - shift;
+    const double rho = (den > 0.0) ? (sqrt(du * du + dv * dv) + shift) / den : 1.0;
+    return (rho < 1.0) ? rho : 1.0;
+}
+
 static starcal_status_t prepare_spots(starcal_identify_t *ctx, const starcal_spot_t *spots,
                                       size_t n)
 {
@@ -411,6 +427,7 @@ static starcal_status_t prepare_spots(starcal_identify_t *ctx, const starcal_spo
         w->v_px = spots[i].v_px;
         w->flux = isfinite(spots[i].flux) ? spots[i].flux : 0.0f;
         w->index = (uint16_t)i;
+        w->rho = spot_rho(ctx, w->u_px, w->v_px);
         w->valid = (starcal_camera_unproject(&ctx->cfg.camera, w->u_px, w->v_px, w->s_s) ==
                     STARCAL_OK)
                        ? 1u
@@ -1505,6 +1522,132 @@ static int same_matches(const starcal_identify_t *ctx)
     return 1;
 }
 
+// The matches spot_of[k] for every field star k (spot_match rebuilt).
+static void set_matches(starcal_identify_t *ctx, const uint16_t *spot_of)
+{
+    for (uint32_t j = 0; j < ctx->n_work; ++j) {
+        ctx->spot_match[ctx->order[j]] = NONE16;
+    }
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        ctx->field[k].spot = spot_of[k];
+        if (spot_of[k] != NONE16) {
+            ctx->spot_match[spot_of[k]] = (uint16_t)k;
+        }
+    }
+}
+
+// Unmatches the spots in removed[] (a verification's earlier removals); returns the
+// number of matches left.
+static uint32_t drop_removed(starcal_identify_t *ctx, const uint16_t *removed, uint32_t n_removed)
+{
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        for (uint32_t r = 0; r < n_removed && ctx->field[k].spot != NONE16; ++r) {
+            if (ctx->field[k].spot == removed[r]) {
+                ctx->spot_match[ctx->field[k].spot] = NONE16;
+                ctx->field[k].spot = NONE16;
+            }
+        }
+        n += (ctx->field[k].spot != NONE16) ? 1u : 0u;
+    }
+    return n;
+}
+
+// The full local camera, then the tight gate with the ambiguity radius, three times
+// (spots in removed[] never match). The first two rounds need only 4 matches (one beyond
+// the triangle): a false spot let in at the mid gate can pull the first full fit of a
+// few-star field so far that a true star falls outside the tight gate; the refit from the
+// survivors brings it back (hard10k: 12 of its 60 unsolved frames). Acceptance still
+// needs enough() at the last round and everything after it. From the second round on, a
+// converged round that returns its own matches ends the stage (the first round changes
+// the robust scale, so it does not count); its plain fit is then the final fit. Returns 1
+// with the model the plain fit of the matches, 0 if the candidate fails.
+static int tight_stage(starcal_identify_t *ctx, const uint16_t *removed, uint32_t n_removed)
+{
+    int final_fit = 0;
+    for (int pass = 0; pass < 3; ++pass) {
+        snapshot_matches(ctx);
+        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : 0.0, ctx->n_field)) {
+            return 0;
+        }
+        predict_field(ctx, ctx->gate_tight_px);
+        match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
+        const uint32_t n = drop_removed(ctx, removed, n_removed);
+        const int same = pass > 0 && ctx->fit_converged && same_matches(ctx);
+        const int last = (pass == 2) || same;
+        if (!last ? (n < 4u) : !enough(ctx, n)) {
+            return 0;
+        }
+        if (last) {
+            final_fit = same;
+            break;
+        }
+    }
+    return final_fit || fit_model(ctx, FIT_ALL, 0.0, ctx->n_field);
+}
+
+// Photometry and leave-one-out on the current matches and model (fitted to them, plain
+// least squares). Returns 1 if the candidate is accepted, 0 if not (*st set on an error);
+// every match it removes (photometric or leave-one-out) is appended to removed[] (at most
+// VERIFY_MAX_REMOVED in all).
+static int accept_stage(starcal_identify_t *ctx, int width_bound, uint16_t *removed,
+                        uint32_t *n_removed, starcal_status_t *st)
+{
+    // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
+    // false spot on an undetected star's position) is not kept.
+    // Refitted unless it removed nothing and the fit above converged (then that is the
+    // fit of these matches).
+    const int converged = ctx->fit_converged;
+    const uint32_t n_before = count_matches(ctx);
+    snapshot_matches(ctx);
+    *st = photometric_filter(ctx);
+    const uint32_t n_after = count_matches(ctx);
+    for (uint32_t k = 0; k < ctx->n_field && n_after != n_before; ++k) {
+        if (ctx->prev_spot[k] != NONE16 && ctx->field[k].spot == NONE16 &&
+            *n_removed < VERIFY_MAX_REMOVED) {
+            removed[(*n_removed)++] = ctx->prev_spot[k];
+        }
+    }
+    if (*st != STARCAL_OK || !enough(ctx, n_after) ||
+        ((n_after != n_before || !converged) && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field))) {
+        return 0;
+    }
+    // Every match on its own: leave-one-out prediction inside the chi-square gate. Once
+    // all pass, a few-star candidate also sheds its least constrained match (the width
+    // bound) while the others still suffice: a match only the priors place is not needed
+    // to accept the frame, and it is where a false spot absorbed by the distortion terms
+    // would sit. A match the acceptance needs is kept (the frame is not lost for it).
+    // Bounded: at most VERIFY_MAX_ROUNDS chi-square removals, and width removals only
+    // while fewer than NPAR matches remain, each one fewer.
+    uint32_t rounds = 0;
+    for (int it = 0; it <= VERIFY_MAX_ROUNDS + NPAR; ++it) {
+        int ok = 0;
+        uint32_t wide = ctx->n_field;
+        uint32_t drop = loo_worst(ctx, width_bound, &wide, &ok);
+        if (!ok) {
+            return 0;
+        }
+        if (drop == ctx->n_field) {
+            const uint32_t n_m = count_matches(ctx);
+            if (wide == ctx->n_field || n_m == 0u || !enough(ctx, n_m - 1u)) {
+                return enough(ctx, n_m);
+            }
+            drop = wide;
+        } else if (rounds++ == VERIFY_MAX_ROUNDS) {
+            return 0; // still failing matches: reject the candidate rather than guess
+        }
+        if (*n_removed < VERIFY_MAX_REMOVED) {
+            removed[(*n_removed)++] = ctx->field[drop].spot;
+        }
+        ctx->spot_match[ctx->field[drop].spot] = NONE16;
+        ctx->field[drop].spot = NONE16;
+        if (!enough(ctx, count_matches(ctx)) || !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+            return 0;
+        }
+    }
+    return 0;
+}
+
 static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_rad,
                   double gate0, double grow, double cu, double cv, double amb0,
                   int width_bound, starcal_status_t *st)
@@ -1551,78 +1694,50 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
             break;
         }
     }
-    // The full local camera, then the tight gate with the ambiguity radius, three times.
-    // The first two rounds need only 4 matches (one beyond the triangle): a false spot let
-    // in at the mid gate can pull the first full fit of a few-star field so far that a
-    // true star falls outside the tight gate; the refit from the survivors brings it back
-    // (hard10k: 12 of its 60 unsolved frames). Acceptance still needs enough() at the
-    // last round and everything after it.
-    // From the second round on, a converged round that returns its own matches ends the stage
-    // (as above; the first round changes the robust scale, so it does not count).
-    int final_fit = 0; // the model is the converged plain fit of the current matches
-    for (int pass = 0; pass < 3; ++pass) {
-        snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : 0.0, ctx->n_field)) {
-            return 0;
-        }
-        predict_field(ctx, ctx->gate_tight_px);
-        n = match_field(ctx, ctx->gate_tight_px, 0.0, 0.0, 0.0, ctx->cfg.ambiguity_factor);
-        const int same = pass > 0 && ctx->fit_converged && same_matches(ctx);
-        const int last = (pass == 2) || same;
-        if (!last ? (n < 4u) : !enough(ctx, n)) {
-            return 0;
-        }
-        if (last) {
-            final_fit = same;
-            break;
-        }
-    }
-    if (!final_fit && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
+    if (!tight_stage(ctx, NULL, 0)) {
         return 0;
     }
-    // Photometry: a spot much brighter or fainter than its star's magnitude predicts (a
-    // false spot on an undetected star's position) is not kept.
-    // Refitted unless it removed nothing and the fit above converged (then that is the
-    // fit of these matches).
-    const int converged = ctx->fit_converged;
-    const uint32_t n_before = count_matches(ctx);
-    *st = photometric_filter(ctx);
-    const uint32_t n_after = count_matches(ctx);
-    if (*st != STARCAL_OK || !enough(ctx, n_after) ||
-        ((n_after != n_before || !converged) && !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field))) {
+    // Photometry, then every match on its own (accept_stage). When that removed a match,
+    // the model it had pulled is refitted without it; one recovery round then matches the
+    // field again at the mid gate with that model (the removed spots excluded) and runs
+    // the tight stage and the acceptance again, and its result is kept if it is accepted
+    // with more matches. A false spot that bent a few-star fit otherwise leaves the true
+    // stars it pushed out of the tight gate unmatched, and the attitude of the remaining
+    // cluster carries the uncalibrated camera's error (hard10k frame 319: 6 of 11 stars,
+    // 1.12 times the attitude bound).
+    uint16_t removed[VERIFY_MAX_REMOVED];
+    uint32_t n_removed = 0;
+    if (!accept_stage(ctx, width_bound, removed, &n_removed, st)) {
         return 0;
     }
-    // Every match on its own: leave-one-out prediction inside the chi-square gate. Once
-    // all pass, a few-star candidate also sheds its least constrained match (the width
-    // bound) while the others still suffice: a match only the priors place is not needed
-    // to accept the frame, and it is where a false spot absorbed by the distortion terms
-    // would sit. A match the acceptance needs is kept (the frame is not lost for it).
-    // Bounded: at most VERIFY_MAX_ROUNDS chi-square removals, and width removals only
-    // while fewer than NPAR matches remain, each one fewer.
-    uint32_t rounds = 0;
-    for (int it = 0; it <= VERIFY_MAX_ROUNDS + NPAR; ++it) {
-        int ok = 0;
-        uint32_t wide = ctx->n_field;
-        uint32_t drop = loo_worst(ctx, width_bound, &wide, &ok);
-        if (!ok) {
-            return 0;
-        }
-        if (drop == ctx->n_field) {
-            const uint32_t n_m = count_matches(ctx);
-            if (wide == ctx->n_field || n_m == 0u || !enough(ctx, n_m - 1u)) {
-                return enough(ctx, n_m);
-            }
-            drop = wide;
-        } else if (rounds++ == VERIFY_MAX_ROUNDS) {
-            return 0; // still failing matches: reject the candidate rather than guess
-        }
-        ctx->spot_match[ctx->field[drop].spot] = NONE16;
-        ctx->field[drop].spot = NONE16;
-        if (!enough(ctx, count_matches(ctx)) || !fit_model(ctx, FIT_ALL, 0.0, ctx->n_field)) {
-            return 0;
-        }
+    if (n_removed == 0) {
+        return 1;
     }
-    return 0;
+    const uint32_t n_kept = count_matches(ctx);
+    const starcal_camera_t cam_kept = ctx->fit_cam;
+    double q_kept[4];
+    memcpy(q_kept, ctx->fit_q_si, sizeof q_kept);
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        ctx->kept_spot[k] = ctx->field[k].spot;
+    }
+    predict_field(ctx, ctx->gate_mid_px);
+    match_field(ctx, ctx->gate_mid_px, 0.0, 0.0, 0.0, 1.0);
+    drop_removed(ctx, removed, n_removed);
+    int better = 0;
+    if (count_matches(ctx) > n_kept && tight_stage(ctx, removed, n_removed)) {
+        uint32_t n_removed2 = n_removed;
+        better = accept_stage(ctx, width_bound, removed, &n_removed2, st) &&
+                 count_matches(ctx) > n_kept;
+    }
+    if (*st != STARCAL_OK) {
+        return 0;
+    }
+    if (!better) {
+        set_matches(ctx, ctx->kept_spot);
+        ctx->fit_cam = cam_kept;
+        memcpy(ctx->fit_q_si, q_kept, sizeof q_kept);
+    }
+    return 1;
 }
 
 static void result_clear(starcal_identify_result_t *res, size_t n_spots)
@@ -1698,23 +1813,35 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
 
 // ---- lost in space ----------------------------------------------------------------------
 
-// Pair angle tolerance eps(theta) (derivation in starcal_identify_init).
-static double eps_of(const starcal_identify_t *ctx, double theta)
+// Pair angle tolerance eps(theta) of two spots whose larger distortion scale is rho
+// (derivation in starcal_identify_init and docs/identify.md, "Tolerances"): the distortion
+// difference is at most 2 d rho^2 (no term moves a point at rho farther than d rho^2) and
+// at most the largest gradient inside rho, d / r_max max(3 rho, 5 rho^4) (tangential and
+// cubic terms 3 d rho / r_max at most, the quintic 5 d rho^4 / r_max), times the
+// separation; at rho = 1 the corner values 2 d and 5 d / r_max.
+static double eps_of(const starcal_identify_t *ctx, double theta, double rho)
 {
-    const double dist = ctx->eps_dist_rel * theta;
-    return ctx->eps_noise_rad + ((dist < ctx->eps_dist_cap_rad) ? dist : ctx->eps_dist_cap_rad) +
-           ctx->eps_rel * theta;
+    const double r4 = (rho * rho) * (rho * rho);
+    const double g = (3.0 * rho > 5.0 * r4) ? 0.6 * rho : r4;
+    const double dist = ctx->eps_dist_rel * g * theta;
+    const double cap = ctx->eps_dist_cap_rad * (rho * rho);
+    return ctx->eps_noise_rad + ((dist < cap) ? dist : cap) + ctx->eps_rel * theta;
 }
 
-static double lo_of(const starcal_identify_t *ctx, double theta)
+static double lo_of(const starcal_identify_t *ctx, double theta, double rho)
 {
-    const double lo = theta - eps_of(ctx, theta);
+    const double lo = theta - eps_of(ctx, theta, rho);
     return (lo > 0.0) ? lo : 0.0;
 }
 
-static double hi_of(const starcal_identify_t *ctx, double theta)
+static double hi_of(const starcal_identify_t *ctx, double theta, double rho)
 {
-    return theta + eps_of(ctx, theta);
+    return theta + eps_of(ctx, theta, rho);
+}
+
+static double pair_rho(const starcal_identify_spot_ws_t *a, const starcal_identify_spot_ws_t *b)
+{
+    return (a->rho > b->rho) ? a->rho : b->rho;
 }
 
 static double triple_product(const double a[3], const double b[3], const double c[3])
@@ -1737,7 +1864,11 @@ static double triangle_expect(const starcal_identify_t *ctx, uint32_t i, uint32_
                               uint32_t k)
 {
     const double n = (double)ctx->sky.n_stars;
+    const starcal_identify_spot_ws_t *const si = &ctx->spots[ctx->order[i]];
+    const starcal_identify_spot_ws_t *const sj = &ctx->spots[ctx->order[j]];
+    const starcal_identify_spot_ws_t *const sk = &ctx->spots[ctx->order[k]];
     const double side[3] = {ctx->lis_ang[j][k], ctx->lis_ang[i][k], ctx->lis_ang[i][j]};
+    const double rho[3] = {pair_rho(sj, sk), pair_rho(si, sk), pair_rho(si, sj)};
     const double pw[3] = {ctx->lis_pwin[j][k], ctx->lis_pwin[i][k], ctx->lis_pwin[i][j]};
     int longest = 0;
     for (int q = 1; q < 3; ++q) {
@@ -1748,10 +1879,9 @@ static double triangle_expect(const starcal_identify_t *ctx, uint32_t i, uint32_
     const double pa = pw[(longest + 1) % 3];
     const double pb = pw[(longest + 2) % 3];
     const double c = side[longest];
-    const double tp = fabs(triple_product(ctx->spots[ctx->order[i]].s_s,
-                                          ctx->spots[ctx->order[j]].s_s,
-                                          ctx->spots[ctx->order[k]].s_s));
-    const double pc = eps_of(ctx, c) * c / (STARCAL_PI * ((tp > 1e-12) ? tp : 1e-12));
+    const double tp = fabs(triple_product(si->s_s, sj->s_s, sk->s_s));
+    const double pc =
+        eps_of(ctx, c, rho[longest]) * c / (STARCAL_PI * ((tp > 1e-12) ? tp : 1e-12));
     return n * n * n * pa * pb * ((pc < 1.0) ? pc : 1.0);
 }
 
@@ -1763,10 +1893,12 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
 {
     for (uint32_t i = 0; i < m; ++i) {
         for (uint32_t j = i + 1; j < m; ++j) {
-            const double t = starcal_v3_angle(ctx->spots[ctx->order[i]].s_s,
-                                              ctx->spots[ctx->order[j]].s_s);
-            const double c_lo = starcal_cos(lo_of(ctx, t));
-            const double hi = hi_of(ctx, t);
+            const starcal_identify_spot_ws_t *const si = &ctx->spots[ctx->order[i]];
+            const starcal_identify_spot_ws_t *const sj = &ctx->spots[ctx->order[j]];
+            const double t = starcal_v3_angle(si->s_s, sj->s_s);
+            const double rho = pair_rho(si, sj);
+            const double c_lo = starcal_cos(lo_of(ctx, t, rho));
+            const double hi = hi_of(ctx, t, rho);
             const double c_hi = starcal_cos(hi);
             const double pw = 0.5 * (c_lo - c_hi);
             ctx->lis_ang[i][j] = t;
@@ -1916,14 +2048,20 @@ static inline int join_probe(starcal_identify_t *ctx, join_t *j, uint16_t x, uin
 // shorter sides. Returns the number of candidates written to ctx->cand, or -1 if the
 // triangle is unusable (index window over capacity, too ambiguous), or -2 with *st set on
 // a catalogue error.
-static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const double *sa,
-                               const double *sb, starcal_status_t *st)
+static int triangle_candidates(starcal_identify_t *ctx,
+                               const starcal_identify_spot_ws_t *const sv[3], starcal_status_t *st)
 {
+    const double *const sp = sv[0]->s_s;
+    const double *const sa = sv[1]->s_s;
+    const double *const sb = sv[2]->s_s;
     const double t_pa = starcal_v3_angle(sp, sa);
     const double t_pb = starcal_v3_angle(sp, sb);
     const double t_ab = starcal_v3_angle(sa, sb);
-    if (hi_of(ctx, t_ab) > ctx->sky.max_pair_rad || t_pa <= 2.0 * eps_of(ctx, t_pa) ||
-        t_pb <= 2.0 * eps_of(ctx, t_pb)) {
+    const double r_pa = pair_rho(sv[0], sv[1]);
+    const double r_pb = pair_rho(sv[0], sv[2]);
+    const double r_ab = pair_rho(sv[1], sv[2]);
+    if (hi_of(ctx, t_ab, r_ab) > ctx->sky.max_pair_rad || t_pa <= 2.0 * eps_of(ctx, t_pa, r_pa) ||
+        t_pb <= 2.0 * eps_of(ctx, t_pb, r_pb)) {
         return -1;
     }
     // Handedness is only usable when the triple product (twice the triangle's area for
@@ -1932,7 +2070,8 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     // perimeter; a scale error changes it by a factor only. Nearly collinear triangles
     // are not distinctive and are skipped.
     const double tp = triple_product(sp, sa, sb);
-    const double tp_err = 0.5 * eps_of(ctx, t_ab) * (t_pa + t_pb + t_ab);
+    const double tp_err =
+        0.5 * eps_of(ctx, t_ab, (r_ab > r_pa) ? r_ab : r_pa) * (t_pa + t_pb + t_ab);
     if (fabs(tp) * (1.0 - 2.0 * ctx->eps_rel) < 2.0 * tp_err) {
         return -1;
     }
@@ -1941,7 +2080,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     // the loops over n1 and n2 below (a false positive).
     size_t n1 = 0;
     size_t n2 = 0;
-    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pa), hi_of(ctx, t_pa), ctx->pairs_ij,
+    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pa, r_pa), hi_of(ctx, t_pa, r_pa), ctx->pairs_ij,
                          STARCAL_MAX_IDENTIFY_PAIRS, &n1);
     if (*st == STARCAL_ERR_CAPACITY) {
         *st = STARCAL_OK;
@@ -1950,7 +2089,7 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
     if (*st != STARCAL_OK) {
         return -2;
     }
-    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pb), hi_of(ctx, t_pb), ctx->pairs_ik,
+    *st = ctx->sky.pairs(ctx->sky.user, lo_of(ctx, t_pb, r_pb), hi_of(ctx, t_pb, r_pb), ctx->pairs_ik,
                          STARCAL_MAX_IDENTIFY_PAIRS, &n2);
     if (*st == STARCAL_ERR_CAPACITY) {
         *st = STARCAL_OK;
@@ -1985,8 +2124,8 @@ static int triangle_candidates(starcal_identify_t *ctx, const double *sp, const 
         links += 2u;
     }
     join_t j;
-    j.c_lo = starcal_cos(hi_of(ctx, t_ab));
-    j.c_hi = starcal_cos(lo_of(ctx, t_ab));
+    j.c_lo = starcal_cos(hi_of(ctx, t_ab, r_ab));
+    j.c_hi = starcal_cos(lo_of(ctx, t_ab, r_ab));
     j.sign = (tp > 0.0) ? 1 : -1;
     j.cap = ctx->cfg.max_candidates_per_triangle;
     j.links = links;
@@ -2098,19 +2237,21 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
         if (i == tri[0] || i == tri[1] || i == tri[2]) {
             continue;
         }
-        const double *sd = ctx->spots[ctx->order[i]].s_s;
+        const starcal_identify_spot_ws_t *const spd = &ctx->spots[ctx->order[i]];
+        const double *sd = spd->s_s;
         for (size_t k = 0; k < 3; ++k) {
+            const double rho = pair_rho(v[k], spd);
             // Among the brightest spots the separation and its window are rank_triangles'
             // (the same values: the angle is symmetric bit for bit).
             const double th = (i < ctx->n_lis) ? ctx->lis_ang[tri[k]][i]
                                                : starcal_v3_angle(v[k]->s_s, sd);
-            const double hi = hi_of(ctx, th);
+            const double hi = hi_of(ctx, th, rho);
             if (i < ctx->n_lis) {
                 ctx->pyr_win[n][2 * k] = ctx->lis_cwin[tri[k]][i][0];
                 ctx->pyr_win[n][2 * k + 1] = ctx->lis_cwin[tri[k]][i][1];
             } else {
                 ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
-                ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th));
+                ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th, rho));
             }
             radius[k] = (hi > radius[k]) ? hi : radius[k];
         }
@@ -2334,7 +2475,7 @@ static starcal_status_t run_lis(starcal_identify_t *ctx, starcal_identify_result
             const starcal_identify_spot_ws_t *const sv[3] = {s[pv], s[(pv + 1) % 3],
                                                              s[(pv + 2) % 3]};
             starcal_status_t st = STARCAL_OK;
-            const int nc = triangle_candidates(ctx, sv[0]->s_s, sv[1]->s_s, sv[2]->s_s, &st);
+            const int nc = triangle_candidates(ctx, sv, &st);
             if (nc == -2) {
                 return st;
             }

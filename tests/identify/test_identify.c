@@ -1251,7 +1251,7 @@ static void test_fourth_star_and_candidate_order(void **state)
                 &g_ctx.spots[g_ctx.order[tri[vo[0]]]], &g_ctx.spots[g_ctx.order[tri[vo[1]]]],
                 &g_ctx.spots[g_ctx.order[tri[vo[2]]]]};
             starcal_status_t st = STARCAL_OK;
-            const int nc = triangle_candidates(&g_ctx, sv[0]->s_s, sv[1]->s_s, sv[2]->s_s, &st);
+            const int nc = triangle_candidates(&g_ctx, sv, &st);
             assert_int_equal(st, STARCAL_OK);
             if (nc <= 0) {
                 continue; // skipped triangle (flat, over capacity)
