@@ -42,6 +42,15 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
     ${CMAKE_CURRENT_LIST_DIR}/data/hard10k_f4071)
   set_tests_properties(test_identify_regress_f4071 PROPERTIES LABELS "host;identify"
     TIMEOUT 60)
+  # hard10k frame 319 (seed 2): 11 true stars and 5 false spots; with the radius-dependent
+  # pair windows a triangle of the upper half was accepted with 6 stars after the
+  # photometric check removed a false corner spot that had bent the fit (the 5 others
+  # outside the tight gate): all pairs right, the attitude 1.12 times the bound. The
+  # recovery round of the acceptance now finds all 11 (docs/identify.md). Under a second.
+  add_test(NAME test_identify_regress_f319 COMMAND test_identify_e2e regress f319
+    ${CMAKE_CURRENT_LIST_DIR}/data/hard10k_f319)
+  set_tests_properties(test_identify_regress_f319 PROPERTIES LABELS "host;identify"
+    TIMEOUT 60)
   # lis10k frame 6433 (preset lis, seed 1): a false spot 0.09 mag from and inside the
   # tight gate of an undetected Hp 5.8 star near the corner, once tied to it next to 25
   # true stars: geometry and the configured 1 mag cannot tell it; the tolerance tightened
@@ -59,7 +68,8 @@ if(TARGET starcal_cli AND TARGET starcal_catalog_default)
   set_tests_properties(test_identify_lis10k test_identify_hard10k PROPERTIES
     LABELS "host;identify;long" TIMEOUT 3600)
   foreach(_t test_identify_samples test_identify_hard test_identify_regress_f4071
-      test_identify_regress_f6433 test_identify_lis10k test_identify_hard10k)
+      test_identify_regress_f319 test_identify_regress_f6433 test_identify_lis10k
+      test_identify_hard10k)
     if(TEST ${_t})
       set_tests_properties(${_t} PROPERTIES PASS_REGULAR_EXPRESSION "ALL PASS")
     endif()
