@@ -270,6 +270,8 @@ typedef struct starcal_identify {
     double lis_cwin[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS][2]; /**<
                                     each separation's window [lo, hi] as (cos hi, cos lo),
                                     cos hi = -1 beyond pi */
+    double lis_hi[STARCAL_MAX_IDENTIFY_LIS_SPOTS][STARCAL_MAX_IDENTIFY_LIS_SPOTS]; /**<
+                                    upper end of each separation's window [rad] */
     uint32_t n_lis;                        /**< spots of the lis_ tables */
     uint16_t spot_match[STARCAL_MAX_IDENTIFY_SPOTS]; /**< field entry of each work spot */
     starcal_attitude_obs_t obs[STARCAL_MAX_IDENTIFY_SPOTS]; /**< final attitude pairs */

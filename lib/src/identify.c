@@ -1844,6 +1844,53 @@ static double pair_rho(const starcal_identify_spot_ws_t *a, const starcal_identi
     return (a->rho > b->rho) ? a->rho : b->rho;
 }
 
+// A pair's separation theta, its window [lo, hi] = theta -+ eps(theta, rho) as the
+// cosines (cos hi, cos lo) (cos hi = -1 beyond pi) and hi: the tables of rank_triangles
+// and the fourth-star test. With c = a.b and s = |a x b| of the unit vectors, theta =
+// atan(s / c) by its Taylor series while s / c <= SEP_T_MAX (PAIR_SERIES_TERMS terms:
+// truncation below 3e-16 of theta), and cos(theta -+ eps) = c cos eps +- s sin eps with
+// the series of cos eps and sin eps (eps <= PAIR_EPS_SERIES_MAX: truncation below 1e-17);
+// otherwise starcal_v3_angle and starcal_cos. About a quarter of the instructions of the
+// library atan2 and two cosines, which are correctly rounded and cost ~400 instructions
+// a pair (66 pairs a frame).
+#define SEP_T_MAX 0.364 // tan(20 deg)
+#define PAIR_SERIES_TERMS 16
+#define PAIR_EPS_SERIES_MAX 0.05
+static void pair_window(const starcal_identify_t *ctx, const double a[3], const double b[3],
+                        double rho, double *theta, double cwin[2], double *hi_out)
+{
+    double x[3];
+    starcal_v3_cross(a, b, x);
+    const double s = sqrt(dot3(x, x));
+    const double c = dot3(a, b);
+    if (c > 0.0 && s <= SEP_T_MAX * c) {
+        const double t = s / c;
+        const double z = t * t;
+        double p = 1.0 / (2.0 * (double)(PAIR_SERIES_TERMS - 1) + 1.0);
+        for (int k = PAIR_SERIES_TERMS - 2; k >= 0; --k) {
+            p = 1.0 / (2.0 * (double)k + 1.0) - z * p;
+        }
+        const double th = t * p;
+        const double e = eps_of(ctx, th, rho);
+        if (e <= PAIR_EPS_SERIES_MAX) {
+            const double e2 = e * e;
+            const double ce = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0 - e2 * (1.0 / 720.0)));
+            const double se = e * (1.0 - e2 * (1.0 / 6.0 - e2 * (1.0 / 120.0 - e2 * (1.0 / 5040.0))));
+            *theta = th;
+            *hi_out = th + e;
+            cwin[0] = c * ce - s * se;
+            cwin[1] = (th > e) ? c * ce + s * se : 1.0;
+            return;
+        }
+    }
+    const double th = starcal_v3_angle(a, b);
+    const double hi = hi_of(ctx, th, rho);
+    *theta = th;
+    *hi_out = hi;
+    cwin[0] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
+    cwin[1] = starcal_cos(lo_of(ctx, th, rho));
+}
+
 static double triple_product(const double a[3], const double b[3], const double c[3])
 {
     double bc[3];
@@ -1895,20 +1942,18 @@ static uint32_t rank_triangles(starcal_identify_t *ctx, uint32_t m)
         for (uint32_t j = i + 1; j < m; ++j) {
             const starcal_identify_spot_ws_t *const si = &ctx->spots[ctx->order[i]];
             const starcal_identify_spot_ws_t *const sj = &ctx->spots[ctx->order[j]];
-            const double t = starcal_v3_angle(si->s_s, sj->s_s);
-            const double rho = pair_rho(si, sj);
-            const double c_lo = starcal_cos(lo_of(ctx, t, rho));
-            const double hi = hi_of(ctx, t, rho);
-            const double c_hi = starcal_cos(hi);
-            const double pw = 0.5 * (c_lo - c_hi);
+            double t = 0.0;
+            double hi = 0.0;
+            pair_window(ctx, si->s_s, sj->s_s, pair_rho(si, sj), &t, ctx->lis_cwin[i][j], &hi);
+            const double pw = 0.5 * (ctx->lis_cwin[i][j][1] - ctx->lis_cwin[i][j][0]);
             ctx->lis_ang[i][j] = t;
             ctx->lis_ang[j][i] = t;
             ctx->lis_pwin[i][j] = pw;
             ctx->lis_pwin[j][i] = pw;
-            ctx->lis_cwin[i][j][0] = (hi < STARCAL_PI) ? c_hi : -1.0;
-            ctx->lis_cwin[i][j][1] = c_lo;
             ctx->lis_cwin[j][i][0] = ctx->lis_cwin[i][j][0];
-            ctx->lis_cwin[j][i][1] = c_lo;
+            ctx->lis_cwin[j][i][1] = ctx->lis_cwin[i][j][1];
+            ctx->lis_hi[i][j] = hi;
+            ctx->lis_hi[j][i] = hi;
         }
     }
     ctx->n_lis = m;
@@ -2238,20 +2283,17 @@ static void pyr_setup(starcal_identify_t *ctx, const uint32_t tri[3],
             continue;
         }
         const starcal_identify_spot_ws_t *const spd = &ctx->spots[ctx->order[i]];
-        const double *sd = spd->s_s;
         for (size_t k = 0; k < 3; ++k) {
-            const double rho = pair_rho(v[k], spd);
-            // Among the brightest spots the separation and its window are rank_triangles'
-            // (the same values: the angle is symmetric bit for bit).
-            const double th = (i < ctx->n_lis) ? ctx->lis_ang[tri[k]][i]
-                                               : starcal_v3_angle(v[k]->s_s, sd);
-            const double hi = hi_of(ctx, th, rho);
+            // Among the brightest spots the window is rank_triangles' (the same pair).
+            double hi = 0.0;
             if (i < ctx->n_lis) {
                 ctx->pyr_win[n][2 * k] = ctx->lis_cwin[tri[k]][i][0];
                 ctx->pyr_win[n][2 * k + 1] = ctx->lis_cwin[tri[k]][i][1];
+                hi = ctx->lis_hi[tri[k]][i];
             } else {
-                ctx->pyr_win[n][2 * k] = (hi < STARCAL_PI) ? starcal_cos(hi) : -1.0;
-                ctx->pyr_win[n][2 * k + 1] = starcal_cos(lo_of(ctx, th, rho));
+                double th = 0.0;
+                pair_window(ctx, v[k]->s_s, spd->s_s, pair_rho(v[k], spd), &th,
+                            &ctx->pyr_win[n][2 * k], &hi);
             }
             radius[k] = (hi > radius[k]) ? hi : radius[k];
         }

@@ -1121,6 +1121,62 @@ static void test_triangle_order_after_failures(void **state)
     assert_true(shared_late > 0u); // the penalty moved triangles back (not vacuous)
 }
 
+// ---- pair windows by series ----------------------------------------------------------------
+
+#define PAIRWIN_CASES 20000
+#define PAIRWIN_TOL_REL 1e-14 // theta, against the library's correctly rounded angle
+#define PAIRWIN_TOL_COS 1e-15 // window cosines, absolute
+
+// pair_window's series (atan of s/c, cos and sin of eps) against starcal_v3_angle,
+// eps_of and starcal_cos on random pairs from 0.001 deg to 40 deg (beyond tan^-1
+// SEP_T_MAX = 20 deg it must take the library path itself: equal bit for bit).
+static void test_pair_window_series(void **state)
+{
+    (void)state;
+    init_default();
+    sc_rng_t r = {0x91Cu};
+    double worst_th = 0.0;
+    double worst_c = 0.0;
+    for (int t = 0; t < PAIRWIN_CASES; ++t) {
+        double a[3];
+        random_cap(&r, STARCAL_PI, a);
+        double ax[3] = {1.0, 0.0, 0.0};
+        if (fabs(a[0]) > 0.9) {
+            ax[0] = 0.0;
+            ax[1] = 1.0;
+        }
+        double pdir[3];
+        starcal_v3_cross(a, ax, pdir);
+        assert_int_equal(starcal_v3_normalize(pdir, pdir), STARCAL_OK);
+        const double ang = (0.001 + 39.999 * sc_rng_uniform(&r)) * STARCAL_PI / 180.0;
+        double b[3];
+        for (int k = 0; k < 3; ++k) {
+            b[k] = a[k] * cos(ang) + pdir[k] * sin(ang);
+        }
+        assert_int_equal(starcal_v3_normalize(b, b), STARCAL_OK);
+        const double rho = sc_rng_uniform(&r);
+        double th = 0.0;
+        double hi = 0.0;
+        double cw[2];
+        pair_window(&g_ctx, a, b, rho, &th, cw, &hi);
+        const double th_ref = starcal_v3_angle(a, b);
+        const double hi_ref = hi_of(&g_ctx, th_ref, rho);
+        const double c_hi = (hi_ref < STARCAL_PI) ? starcal_cos(hi_ref) : -1.0;
+        const double c_lo = starcal_cos(lo_of(&g_ctx, th_ref, rho));
+        if (ang > 20.5 * STARCAL_PI / 180.0) {
+            assert_true(th == th_ref && cw[0] == c_hi && cw[1] == c_lo && hi == hi_ref);
+            continue;
+        }
+        worst_th = fmax(worst_th, fabs(th - th_ref) / th_ref);
+        worst_c = fmax(worst_c, fmax(fabs(cw[0] - c_hi), fabs(cw[1] - c_lo)));
+        assert_true(fabs(hi - hi_ref) <= PAIRWIN_TOL_REL * hi_ref);
+    }
+    print_message("pair windows by series: theta %.2e relative, cosines %.2e\n", worst_th,
+                  worst_c);
+    assert_true(worst_th <= PAIRWIN_TOL_REL);
+    assert_true(worst_c <= PAIRWIN_TOL_COS);
+}
+
 // ---- pairs outside the sky ------------------------------------------------------------------
 
 #define FOREIGN_EVERY 5u // one foreign pair after every FOREIGN_EVERY true pairs
@@ -1321,6 +1377,7 @@ int main(void)
         cmocka_unit_test(test_fourth_star_and_candidate_order),
         cmocka_unit_test(test_direct_unit_view),
         cmocka_unit_test(test_foreign_pairs_dropped),
+        cmocka_unit_test(test_pair_window_series),
         cmocka_unit_test(test_triangle_order_after_failures),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
