@@ -37,8 +37,9 @@
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
 // Matches one verification records as removed in its two acceptance rounds (photometric,
-// chi-square and width removals of accept_stage; more are still removed, not recorded).
-#define VERIFY_MAX_REMOVED 64
+// chi-square and width removals of accept_stage): each spot at most once, since the
+// recovery round never matches a removed spot again.
+#define VERIFY_MAX_REMOVED STARCAL_MAX_IDENTIFY_SPOTS
 // Leave-one-out: a match whose linearised chi-square or prediction width lies within this
 // factor of its threshold is re-judged by the exact nonlinear refit (loo_worst).
 #define LOO_BAND 2.0
@@ -362,28 +363,32 @@ starcal_status_t starcal_identify_init(starcal_identify_t *ctx,
     }
     ctx->cfg = *cfg;
     ctx->sky = *sky;
-    // The catalogue's own sky: its unit vectors are read in place in the hot loops.
+    // The catalogue's own sky: its unit vectors and magnitudes are read in place in the
+    // hot loops, when every star index of the sky is one of the catalogue's (a sky may
+    // mix the catalogue's callbacks with its own and a larger star count: then the
+    // callbacks, which check the index). Its pairs need no test when every catalogue star
+    // is one of the sky's (the join indexes by star).
     ctx->units = NULL;
     ctx->unit_stride = 0;
-    if (sky->star == cat_star &&
-        starcal_catalog_star_view((const starcal_catalog_t *)sky->user, &ctx->units,
-                                  &ctx->unit_stride) != STARCAL_OK) {
+    ctx->mags = NULL;
+    ctx->mag_stride = 0;
+    ctx->pairs_in_sky = 0;
+    const starcal_catalog_t *const cat = (const starcal_catalog_t *)sky->user;
+    starcal_catalog_info_t info;
+    memset(&info, 0, sizeof info);
+    const int is_cat = (sky->star == cat_star || sky->mag == cat_mag || sky->pairs == cat_pairs) &&
+                       starcal_catalog_info(cat, &info) == STARCAL_OK;
+    if (is_cat && sky->star == cat_star && sky->n_stars <= info.star_count &&
+        starcal_catalog_star_view(cat, &ctx->units, &ctx->unit_stride) != STARCAL_OK) {
         ctx->units = NULL;
         ctx->unit_stride = 0;
     }
-    ctx->mags = NULL;
-    ctx->mag_stride = 0;
-    if (sky->mag == cat_mag &&
-        starcal_catalog_mag_view((const starcal_catalog_t *)sky->user, &ctx->mags,
-                                 &ctx->mag_stride) != STARCAL_OK) {
+    if (is_cat && sky->mag == cat_mag && sky->n_stars <= info.star_count &&
+        starcal_catalog_mag_view(cat, &ctx->mags, &ctx->mag_stride) != STARCAL_OK) {
         ctx->mags = NULL;
         ctx->mag_stride = 0;
     }
-    ctx->pairs_in_sky = 0;
-    starcal_catalog_info_t info;
-    if (sky->pairs == cat_pairs &&
-        starcal_catalog_info((const starcal_catalog_t *)sky->user, &info) == STARCAL_OK &&
-        info.star_count <= sky->n_stars) {
+    if (is_cat && sky->pairs == cat_pairs && info.star_count <= sky->n_stars) {
         ctx->pairs_in_sky = 1;
     }
     ctx->fit_converged = 0;
@@ -416,6 +421,7 @@ static starcal_status_t prepare_spots(starcal_identify_t *ctx, const starcal_spo
                                       size_t n)
 {
     ctx->n_work = 0;
+    ctx->n_lis = 0; // the lis_ tables are this frame's once rank_triangles ran
     for (size_t i = 0; i < n; ++i) {
         if (!isfinite(spots[i].u_px) || !isfinite(spots[i].v_px)) {
             return STARCAL_ERR_NONFINITE;
@@ -1730,7 +1736,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
                  count_matches(ctx) > n_kept;
     }
     if (*st != STARCAL_OK) {
-        return 0;
+        return 0; // a catalogue error is reported, as anywhere else in the search
     }
     if (!better) {
         set_matches(ctx, ctx->kept_spot);
@@ -1814,11 +1820,13 @@ static int finish(starcal_identify_t *ctx, starcal_identify_mode_t mode,
 // ---- lost in space ----------------------------------------------------------------------
 
 // Pair angle tolerance eps(theta) of two spots whose larger distortion scale is rho
-// (derivation in starcal_identify_init and docs/identify.md, "Tolerances"): the distortion
-// difference is at most 2 d rho^2 (no term moves a point at rho farther than d rho^2) and
-// at most the largest gradient inside rho, d / r_max max(3 rho, 5 rho^4) (tangential and
-// cubic terms 3 d rho / r_max at most, the quintic 5 d rho^4 / r_max), times the
-// separation; at rho = 1 the corner values 2 d and 5 d / r_max.
+// (docs/identify.md, "Tolerances"): the corner bound's distortion terms, 2 d for the
+// difference of two displacements and 5 d / r_max for the largest gradient, each scaled by
+// the lowest power of rho that a term of that size carries there: the difference by
+// rho^2 (tangential terms grow as r^2), the gradient by max(3 rho, 5 rho^4) / 5
+// (tangential and cubic terms at most 3 d rho / r_max, the quintic 5 d rho^4 / r_max);
+// at rho = 1 the corner values. A tolerance model like the corner bound, not a bound for
+// every combination of terms at their prior limits (docs).
 static double eps_of(const starcal_identify_t *ctx, double theta, double rho)
 {
     const double r4 = (rho * rho) * (rho * rho);

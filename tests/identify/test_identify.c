@@ -16,6 +16,8 @@
 #include "starcal_camera.h"
 #include "starcal_identify.h"
 #include "starcal_math.h"
+// The small test catalogue of tests/catalog (Hp <= 3.0), for the catalogue-sky checks.
+#include "../catalog/test_catalog_blob.inc"
 
 #define PI_ STARCAL_PI
 #define DEG (PI_ / 180.0)
@@ -1121,6 +1123,44 @@ static void test_triangle_order_after_failures(void **state)
     assert_true(shared_late > 0u); // the penalty moved triangles back (not vacuous)
 }
 
+// ---- in-place catalogue views ---------------------------------------------------------------
+
+// The catalogue's sky reads star vectors and magnitudes in place and trusts its pairs;
+// a sky that mixes the catalogue's callbacks with a larger star count or its own pairs
+// gets the checked callbacks (no view may be indexed past the catalogue's stars, no
+// foreign pair may reach the join untested).
+static void test_catalog_views_only_for_its_stars(void **state)
+{
+    (void)state;
+    static starcal_catalog_t cat;
+    assert_int_equal(starcal_catalog_init(&cat, starcal_test_catalog_blob,
+                                          starcal_test_catalog_blob_len),
+                     STARCAL_OK);
+    starcal_catalog_info_t info;
+    assert_int_equal(starcal_catalog_info(&cat, &info), STARCAL_OK);
+    starcal_camera_t nom;
+    nominal_camera(&nom);
+    starcal_identify_config_t cfg;
+    assert_int_equal(starcal_identify_config_default(&cfg, &nom), STARCAL_OK);
+    starcal_identify_sky_t sky;
+    assert_int_equal(starcal_identify_sky_from_catalog(&sky, &cat), STARCAL_OK);
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
+    assert_true(g_ctx.units != NULL && g_ctx.mags != NULL && g_ctx.pairs_in_sky == 1);
+    starcal_identify_sky_t more = sky;
+    more.n_stars = info.star_count + 10u;
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &more), STARCAL_OK);
+    assert_true(g_ctx.units == NULL && g_ctx.mags == NULL && g_ctx.pairs_in_sky == 1);
+    starcal_identify_sky_t fewer = sky;
+    fewer.n_stars = info.star_count - 1u;
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &fewer), STARCAL_OK);
+    assert_true(g_ctx.units != NULL && g_ctx.mags != NULL && g_ctx.pairs_in_sky == 0);
+    starcal_identify_sky_t own = sky;
+    own.pairs = sky_pairs;
+    assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &own), STARCAL_OK);
+    assert_true(g_ctx.units != NULL && g_ctx.pairs_in_sky == 0);
+    init_default();
+}
+
 // ---- pair windows by series ----------------------------------------------------------------
 
 #define PAIRWIN_CASES 20000
@@ -1378,6 +1418,7 @@ int main(void)
         cmocka_unit_test(test_direct_unit_view),
         cmocka_unit_test(test_foreign_pairs_dropped),
         cmocka_unit_test(test_pair_window_series),
+        cmocka_unit_test(test_catalog_views_only_for_its_stars),
         cmocka_unit_test(test_triangle_order_after_failures),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
