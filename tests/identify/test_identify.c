@@ -1008,6 +1008,90 @@ static void test_loo_linear_vs_refit(void **state)
     assert_true(med_lam <= LOO_TYPICAL_REL);
 }
 
+// The intermediate stop (fit_model_tol with FIT_DEC_TOL_INT / FIT_PRED_TOL_MID): from the
+// start of the mid stage (attitude of the matches, nominal camera), the stopped fit must
+// say converged, its remaining decrement must be small, and its predictions must lie
+// within a small fraction of the mid gate of the fully converged fit's.
+#define INT_FRAMES 8
+#define INT_SHIFT_GATE_FRAC 0.1 // max prediction shift vs the converged fit / gate_mid_px
+#define INT_REMAIN_MAX_SIGMA 10.0 // remaining decrement of any stopped fit [sigma]
+static double pred_shift_px(const starcal_identify_t *ctx, const fit_view_t *a,
+                            const fit_view_t *b)
+{
+    double worst = 0.0;
+    for (uint32_t k = 0; k < ctx->n_field; ++k) {
+        double s[3];
+        double ua[2];
+        double ub[2];
+        rotate_q(a->q, ctx->field[k].r_i, s);
+        const int pa = view_project(a, s, ua);
+        rotate_q(b->q, ctx->field[k].r_i, s);
+        if (!pa || !view_project(b, s, ub) || !ctx->field[k].visible) {
+            continue;
+        }
+        const double d = hypot(ua[0] - ub[0], ua[1] - ub[1]);
+        worst = (d > worst) ? d : worst;
+    }
+    return worst;
+}
+
+static void test_fit_intermediate_stop(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    sc_rng_t r = {0x200u};
+    int frames = 0;
+    double worst_shift = 0.0;
+    double worst_remain = 0.0;
+    for (int t = 0; t < 4 * INT_FRAMES && frames < INT_FRAMES; ++t) {
+        double q[4];
+        q_for_boresight(&r, q);
+        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                         STARCAL_OK);
+        if (!g_res.solved) {
+            continue;
+        }
+        ++frames;
+        // The mid stage's start on the verified matches.
+        g_ctx.fit_cam = g_ctx.cfg.camera;
+        assert_true(attitude_from_matches(&g_ctx, g_ctx.fit_q_si));
+        assert_true(fit_model_tol(&g_ctx, FIT_MID, g_ctx.gate_mid_px, g_ctx.n_field,
+                                  FIT_DEC_TOL_INT, FIT_PRED_TOL_MID));
+        assert_true(g_ctx.fit_converged);
+        fit_view_t stopped;
+        fit_view(&g_ctx, &stopped);
+        // Remaining decrement at the stopped model: one more Gauss-Newton solve.
+        double hm[NPAR * NPAR];
+        double g[NPAR];
+        double dx[NPAR];
+        assert_true(normal_eq(&g_ctx, FIT_MID, g_ctx.gate_mid_px, g_ctx.n_field, hm, g) >= 2);
+        assert_true(chol_fit(hm, FIT_MID));
+        chol_fit_solve(hm, g, dx, FIT_MID);
+        double dec2 = 0.0;
+        for (int i = 0; i < NPAR; ++i) {
+            dec2 += dx[i] * g[i];
+        }
+        worst_remain = (sqrt(dec2) > worst_remain) ? sqrt(dec2) : worst_remain;
+        // The same fit converged to FIT_DEC_TOL.
+        assert_true(fit_model_tol(&g_ctx, FIT_MID, g_ctx.gate_mid_px, g_ctx.n_field,
+                                  FIT_DEC_TOL, 0.0));
+        assert_true(g_ctx.fit_converged);
+        fit_view_t full;
+        fit_view(&g_ctx, &full);
+        const double sh = pred_shift_px(&g_ctx, &stopped, &full);
+        worst_shift = (sh > worst_shift) ? sh : worst_shift;
+    }
+    print_message("intermediate stop: %d frames, worst remaining decrement %.3f sigma, worst "
+                  "prediction shift %.3f px (mid gate %.1f px)\n",
+                  frames, worst_remain, worst_shift, g_ctx.gate_mid_px);
+    assert_true(frames >= INT_FRAMES / 2);
+    assert_true(worst_remain <= INT_REMAIN_MAX_SIGMA);
+    assert_true(worst_shift <= INT_SHIFT_GATE_FRAC * g_ctx.gate_mid_px);
+}
+
 // ---- the sky's direct unit-vector view ------------------------------------------------------
 
 #define VIEW_STRIDE 32u // as the catalogue blob's star records
@@ -1318,6 +1402,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_default_tolerances_follow_sensor),
         cmocka_unit_test(test_loo_linear_vs_refit),
+        cmocka_unit_test(test_fit_intermediate_stop),
         cmocka_unit_test(test_fourth_star_and_candidate_order),
         cmocka_unit_test(test_direct_unit_view),
         cmocka_unit_test(test_foreign_pairs_dropped),
