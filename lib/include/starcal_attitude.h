@@ -90,6 +90,25 @@ STARCAL_WUR starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t
                                                    starcal_attitude_method_t method,
                                                    starcal_attitude_result_t *res);
 
+/**
+ * @brief The attitude of starcal_attitude_solve alone, without its covariance and loss.
+ *
+ * The same q_SI bit for bit, and the same status for every input, except that where a
+ * bound on the condition of the information matrix already shows it observable (twice
+ * STARCAL_ATTITUDE_MIN_RCOND) its eigen-decomposition is not computed, so that
+ * decomposition's STARCAL_ERR_MATH_NOT_CONVERGED cannot occur there. For callers that need
+ * only the rotation (a hypothesis to verify): no 3x3 eigen-decomposition, no loss.
+ * @param obs array of n vector pairs, non-NULL (not modified).
+ * @param n number of pairs, >= 2.
+ * @param method solver, see starcal_attitude_method_t.
+ * @param q_si output, non-NULL; written only on STARCAL_OK.
+ * @return as starcal_attitude_solve.
+ */
+STARCAL_WUR starcal_status_t starcal_attitude_solve_q(const starcal_attitude_obs_t *obs,
+                                                     size_t n,
+                                                     starcal_attitude_method_t method,
+                                                     double q_si[4]);
+
 #ifdef __cplusplus
 }
 #endif

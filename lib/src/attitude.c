@@ -105,6 +105,26 @@ static starcal_status_t covariance(const double f[3][3], double cov[3][3])
     return STARCAL_OK;
 }
 
+// The condition test of covariance() without its eigen-decomposition where a bound
+// decides it: for the symmetric positive semi-definite F with eigenvalues l0 <= l1 <= l2,
+// det F = l0 l1 l2, c2 (the sum of its principal 2x2 minors) = l0 l1 + l0 l2 + l1 l2 >=
+// l1 l2 and tr F >= l2, so l0 / l2 >= det F / (c2 tr F). A bound above twice the
+// threshold (a margin for the rounding of det F, relative kappa eps ~1e-6 at the
+// threshold's kappa 1e10) passes; otherwise covariance() decides, as in
+// starcal_attitude_solve.
+static starcal_status_t observable(const double f[3][3])
+{
+    const double tr = f[0][0] + f[1][1] + f[2][2];
+    const double c2 = f[0][0] * f[1][1] - f[0][1] * f[1][0] + f[0][0] * f[2][2] -
+                      f[0][2] * f[2][0] + f[1][1] * f[2][2] - f[1][2] * f[2][1];
+    const double det = starcal_m3_det(f);
+    if (det > 2.0 * STARCAL_ATTITUDE_MIN_RCOND * c2 * tr && isfinite(det) && c2 > 0.0) {
+        return STARCAL_OK;
+    }
+    double cov[3][3];
+    return covariance(f, cov);
+}
+
 // Davenport's K for q = (w, x, y, z) with R(q) = C_SI (Hamilton, CONVENTIONS §2):
 // g(q) = tr(R(q) B^T) = q^T K q,  K = [[s, z^T], [z, S - s E]],
 // s = tr B, S = B + B^T, z = (B32 - B23, B13 - B31, B21 - B12).
@@ -285,13 +305,9 @@ static double wahba_loss(const starcal_attitude_obs_t *obs, size_t n, const doub
     return loss;
 }
 
-starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_t n,
-                                        starcal_attitude_method_t method,
-                                        starcal_attitude_result_t *res)
+// The argument checks shared by both entry points (NULL tested by the callers).
+static starcal_status_t check_args(size_t n, starcal_attitude_method_t method)
 {
-    if (obs == NULL || res == NULL) {
-        return STARCAL_ERR_NULL;
-    }
     if (n < 2) {
         return STARCAL_ERR_ATTITUDE_TOO_FEW;
     }
@@ -301,8 +317,35 @@ starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_
     if (method != STARCAL_ATTITUDE_DAVENPORT && method != STARCAL_ATTITUDE_ESOQ2) {
         return STARCAL_ERR_RANGE;
     }
+    return STARCAL_OK;
+}
+
+// The optimal q (not yet canonical) of profile b by the method; *fallback as in the
+// result.
+static starcal_status_t solve_q(const double b[3][3], starcal_attitude_method_t method,
+                                double q[4], uint32_t *fallback)
+{
+    if (method == STARCAL_ATTITUDE_ESOQ2 && solve_esoq2(b, q)) {
+        *fallback = 0;
+        return STARCAL_OK;
+    }
+    *fallback = (method == STARCAL_ATTITUDE_ESOQ2) ? 1u : 0u;
+    return solve_davenport(b, q);
+}
+
+starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_t n,
+                                        starcal_attitude_method_t method,
+                                        starcal_attitude_result_t *res)
+{
+    if (obs == NULL || res == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    starcal_status_t st = check_args(n, method);
+    if (st != STARCAL_OK) {
+        return st;
+    }
     profile_t p;
-    starcal_status_t st = build_profile(obs, n, &p);
+    st = build_profile(obs, n, &p);
     if (st != STARCAL_OK) {
         return st;
     }
@@ -313,14 +356,9 @@ starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_
     }
     double q[4];
     uint32_t fallback = 0;
-    if (method == STARCAL_ATTITUDE_ESOQ2 && solve_esoq2(CM3(p.b), q)) {
-        fallback = 0;
-    } else {
-        fallback = (method == STARCAL_ATTITUDE_ESOQ2) ? 1u : 0u;
-        st = solve_davenport(CM3(p.b), q);
-        if (st != STARCAL_OK) {
-            return st;
-        }
+    st = solve_q(CM3(p.b), method, q, &fallback);
+    if (st != STARCAL_OK) {
+        return st;
     }
     starcal_q_canonical(q, res->q_si);
     for (int i = 0; i < 3; ++i) {
@@ -331,5 +369,34 @@ starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_
     res->loss = wahba_loss(obs, n, res->q_si);
     res->n_obs = (uint32_t)n;
     res->fallback = fallback;
+    return STARCAL_OK;
+}
+
+starcal_status_t starcal_attitude_solve_q(const starcal_attitude_obs_t *obs, size_t n,
+                                          starcal_attitude_method_t method, double q_si[4])
+{
+    if (obs == NULL || q_si == NULL) {
+        return STARCAL_ERR_NULL;
+    }
+    starcal_status_t st = check_args(n, method);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    profile_t p;
+    st = build_profile(obs, n, &p);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    st = observable(CM3(p.f));
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    double q[4];
+    uint32_t fallback = 0;
+    st = solve_q(CM3(p.b), method, q, &fallback);
+    if (st != STARCAL_OK) {
+        return st;
+    }
+    starcal_q_canonical(q, q_si);
     return STARCAL_OK;
 }

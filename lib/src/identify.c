@@ -1344,12 +1344,8 @@ static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
         ctx->obs[n].sigma_rad = ctx->ifov_rad;
         ++n;
     }
-    starcal_attitude_result_t att;
-    if (starcal_attitude_solve(ctx->obs, n, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
-        return 0;
-    }
-    memcpy(q_si, att.q_si, 4 * sizeof q_si[0]);
-    return 1;
+    // The rotation alone (starcal_attitude_solve's, bit-identical): no covariance or loss.
+    return starcal_attitude_solve_q(ctx->obs, n, STARCAL_ATTITUDE_ESOQ2, q_si) == STARCAL_OK;
 }
 
 // Two-sided tail P(|T| > t) of Student's t with nu >= 1 degrees of freedom, t >= 0, by
@@ -2278,8 +2274,8 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
         }
         obs[v].sigma_rad = ctx->ifov_rad;
     }
-    starcal_attitude_result_t att;
-    if (starcal_attitude_solve(obs, 3, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+    double q_si[4]; // the rotation alone: the hypothesis needs no covariance or loss
+    if (starcal_attitude_solve_q(obs, 3, STARCAL_ATTITUDE_ESOQ2, q_si) != STARCAL_OK) {
         return 0;
     }
     // Per-star loose gate: base + (focal error + rotation error of a triangle fit) times
@@ -2294,7 +2290,7 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
     const double grow = ctx->cfg.focal_tol_rel + (2.0 * ctx->cfg.distortion_tol_px +
                                                   3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
                                                      (l_px > 1.0 ? l_px : 1.0);
-    if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, st)) {
+    if (verify(ctx, q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, st)) {
         if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
             return 1;
         }

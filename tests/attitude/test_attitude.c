@@ -375,6 +375,81 @@ static void test_invariances(void **state)
     }
 }
 
+// starcal_attitude_solve_q: the quaternion of starcal_attitude_solve bit for bit (both
+// methods, 2..MAX_OBS stars, narrow and wide fields, noisy), and the same status on every
+// rejected input, in particular on pairs of stars swept through the condition threshold
+// (separations from 0.3 to 30 arcsec around the ~3 arcsec of STARCAL_ATTITUDE_MIN_RCOND).
+#define N_SOLVE_Q 300
+#define ARCSEC_ (PI_ / 648000.0)
+static void test_solve_q_matches_solve(void **state)
+{
+    (void)state;
+    sc_rng_t r = {4242u};
+    starcal_attitude_obs_t obs[MAX_OBS];
+    starcal_attitude_result_t res;
+    double q[4];
+    double qq[4];
+    for (int t = 0; t < N_SOLVE_Q; ++t) {
+        random_q(&r, q);
+        const size_t n = 2u + (size_t)(t % (MAX_OBS - 1));
+        const double fov = (t % 2) ? 0.01 : 0.3;
+        make_field(&r, q, n, fov, 1e-5, 1e-4, obs);
+        for (int m = 0; m < 2; ++m) {
+            const starcal_attitude_method_t meth =
+                m ? STARCAL_ATTITUDE_ESOQ2 : STARCAL_ATTITUDE_DAVENPORT;
+            const starcal_status_t st = starcal_attitude_solve(obs, n, meth, &res);
+            memset(qq, 0x5A, sizeof qq);
+            assert_int_equal(starcal_attitude_solve_q(obs, n, meth, qq), st);
+            if (st == STARCAL_OK) {
+                assert_memory_equal(qq, res.q_si, sizeof qq);
+            }
+        }
+    }
+    // Two stars d apart: degenerate below the threshold, the same verdict from both.
+    int n_degenerate = 0;
+    int n_ok = 0;
+    for (int t = 0; t < 200; ++t) {
+        random_q(&r, q);
+        const double d = 0.3 * ARCSEC_ * pow(100.0, (double)t / 199.0);
+        double a[3];
+        double b[3];
+        random_unit(&r, a);
+        random_in_cone(&r, a, d, b);
+        make_obs(&r, q, a, 1e-9, &obs[0]);
+        make_obs(&r, q, b, 1e-9, &obs[1]);
+        const starcal_status_t st = starcal_attitude_solve(obs, 2, STARCAL_ATTITUDE_ESOQ2, &res);
+        assert_int_equal(starcal_attitude_solve_q(obs, 2, STARCAL_ATTITUDE_ESOQ2, qq), st);
+        n_degenerate += (st == STARCAL_ERR_ATTITUDE_DEGENERATE) ? 1 : 0;
+        n_ok += (st == STARCAL_OK) ? 1 : 0;
+        if (st == STARCAL_OK) {
+            assert_memory_equal(qq, res.q_si, sizeof qq);
+        }
+    }
+    assert_true(n_degenerate > 0); // the sweep does reach both sides of the threshold
+    assert_true(n_ok > 0);
+    // Argument errors as starcal_attitude_solve's.
+    make_field(&r, q, 4, 0.1, 1e-4, 1e-4, obs);
+    assert_int_equal(starcal_attitude_solve_q(NULL, 4, STARCAL_ATTITUDE_ESOQ2, qq),
+                     STARCAL_ERR_NULL);
+    assert_int_equal(starcal_attitude_solve_q(obs, 4, STARCAL_ATTITUDE_ESOQ2, NULL),
+                     STARCAL_ERR_NULL);
+    assert_int_equal(starcal_attitude_solve_q(obs, 1, STARCAL_ATTITUDE_ESOQ2, qq),
+                     STARCAL_ERR_ATTITUDE_TOO_FEW);
+    assert_int_equal(starcal_attitude_solve_q(obs, 4, (starcal_attitude_method_t)7, qq),
+                     STARCAL_ERR_RANGE);
+    obs[1].b_s[0] = NAN;
+    assert_int_equal(starcal_attitude_solve_q(obs, 4, STARCAL_ATTITUDE_ESOQ2, qq),
+                     STARCAL_ERR_NONFINITE);
+    // All four parallel.
+    make_field(&r, q, 4, 0.1, 1e-4, 1e-4, obs);
+    for (int k = 1; k < 4; ++k) {
+        memcpy(obs[k].b_s, obs[0].b_s, sizeof obs[0].b_s);
+        memcpy(obs[k].r_i, obs[0].r_i, sizeof obs[0].r_i);
+    }
+    assert_int_equal(starcal_attitude_solve_q(obs, 4, STARCAL_ATTITUDE_ESOQ2, qq),
+                     STARCAL_ERR_ATTITUDE_DEGENERATE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -383,6 +458,7 @@ int main(void)
         cmocka_unit_test(test_covariance_consistency),
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_invariances),
+        cmocka_unit_test(test_solve_q_matches_solve),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
