@@ -36,14 +36,17 @@
 // An intermediate fit (the mid stage's, the tight stage's robust first round) only decides
 // which spots match at the next gate (~11 px and ~1.3 px, i.e. ~30 and ~4 sigma_eff), so
 // it stops sooner: once its decrement is below FIT_DEC_TOL_INT (the step moves every
-// prediction by less than 0.3 of its posterior sigma), and a mid fit also once the step
-// just taken, continuing the last two decrements' decrease d_k^2 / d_(k-1), is predicted
-// to leave less than FIT_PRED_TOL_MID sigma. The fits whose model is accepted (the plain
-// tight rounds, photometry, leave-one-out) keep FIT_DEC_TOL. lis2000: mid fits 3.33 ->
-// 2.31 normal-equation builds, tight first rounds 4.25 -> 3.17, the second rounds 1.41 ->
-// 1.59 (they start farther from their solution).
+// prediction by less than 0.3 of its posterior sigma); a mid round is FIT_MID_STEPS
+// Gauss-Newton steps at most. One step leaves a decrement of median 3.9, p99 23 sigma
+// (lis2000, all candidates), about 1 px against the 11 px mid gate, and the tight stage's
+// robust first round, at the same gate, converges from there. (A stop on the predicted
+// next decrement d_k^2 / d_(k-1) < 1 sigma took the mid fits 2.31 builds instead of
+// 1.) The fits whose model is accepted (the plain tight rounds, photometry,
+// leave-one-out) keep FIT_DEC_TOL. lis2000: mid fits 3.33 -> 1 normal-equation build,
+// tight first rounds 4.25 -> 3.16, the second rounds 1.41 -> 1.60 (they start farther
+// from their solution).
 #define FIT_DEC_TOL_INT 3e-1
-#define FIT_PRED_TOL_MID 1.0
+#define FIT_MID_STEPS 1
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
@@ -1007,22 +1010,21 @@ static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NP
     }
 }
 
-// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL), stopped
-// (fit_converged) when a decrement is below dec_tol, or (pred_tol > 0) from the second
-// iteration on when the decrement d_k shrinks and d_k^2 / d_(k-1) < pred_tol. Returns
+// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL), at most
+// max_it (<= FIT_MAX_IT) steps, stopped (fit_converged) when a decrement is below dec_tol.
+// Returns
 // 1 on success (model updated), 0 if the normal matrix is not positive definite or the
 // camera became non-physical (model then left at its last valid state).
 static int fit_model_tol(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip,
-                         double dec_tol, double pred_tol)
+                         double dec_tol, int max_it)
 {
-    double prev_dec2 = HUGE_VAL;
     double hm[NPAR * NPAR];
     double g[NPAR];
     ctx->fit_converged = 0;
     // The matches do not change during the fit: listed once for all its iterations.
     uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
     const uint32_t n_list = match_list(ctx, skip, list);
-    for (int it = 0; it < FIT_MAX_IT; ++it) {
+    for (int it = 0; it < FIT_MAX_IT && it < max_it; ++it) {
         if (normal_eq_list(ctx, n, robust_px, list, n_list, hm, g) < 2) {
             return 0;
         }
@@ -1063,19 +1065,17 @@ static int fit_model_tol(starcal_identify_t *ctx, int n, double robust_px, uint3
             return 0;
         }
         ctx->fit_cam.p = np;
-        if (step < FIT_STEP_TOL || dec2 < dec_tol * dec_tol ||
-            (it > 0 && dec2 < prev_dec2 && dec2 * dec2 < pred_tol * pred_tol * prev_dec2)) {
+        if (step < FIT_STEP_TOL || dec2 < dec_tol * dec_tol) {
             ctx->fit_converged = 1;
             break;
         }
-        prev_dec2 = dec2;
     }
     return 1;
 }
 
 static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
 {
-    return fit_model_tol(ctx, n, robust_px, skip, FIT_DEC_TOL, 0.0);
+    return fit_model_tol(ctx, n, robust_px, skip, FIT_DEC_TOL, FIT_MAX_IT);
 }
 
 static double match_rms_px(const starcal_identify_t *ctx)
@@ -1552,13 +1552,14 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
-    // (distortion still unfitted), twice. A round whose fit converged and whose matching
-    // returns the matches it was fitted to ends the stage: the next fit would start at its
-    // own solution (one step below its tolerance) and predict the same matches.
+    // (distortion still unfitted), twice, each round FIT_MID_STEPS Gauss-Newton steps at
+    // most. A round whose matching returns the matches it was fitted to ends the stage: a
+    // further step would move the predictions by about a pixel against the mid gate, and
+    // the tight stage's robust first round refits these matches at that gate anyway.
     for (int pass = 0; pass < 2; ++pass) {
         snapshot_matches(ctx);
         if (!fit_model_tol(ctx, FIT_MID, ctx->gate_mid_px, ctx->n_field, FIT_DEC_TOL_INT,
-                           FIT_PRED_TOL_MID)) {
+                           FIT_MID_STEPS)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_mid_px);
@@ -1566,7 +1567,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         if (n < ctx->cfg.min_matches) {
             return 0;
         }
-        if (ctx->fit_converged && same_matches(ctx)) {
+        if (same_matches(ctx)) {
             break;
         }
     }
@@ -1582,7 +1583,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     for (int pass = 0; pass < 3; ++pass) {
         snapshot_matches(ctx);
         const int ok = (pass == 0) ? fit_model_tol(ctx, FIT_ALL, ctx->gate_mid_px, ctx->n_field,
-                                                   FIT_DEC_TOL_INT, 0.0)
+                                                   FIT_DEC_TOL_INT, FIT_MAX_IT)
                                    : fit_model(ctx, FIT_ALL, 0.0, ctx->n_field);
         if (!ok) {
             return 0;

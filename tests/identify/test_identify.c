@@ -1008,9 +1008,9 @@ static void test_loo_linear_vs_refit(void **state)
     assert_true(med_lam <= LOO_TYPICAL_REL);
 }
 
-// The intermediate stop (fit_model_tol with FIT_DEC_TOL_INT / FIT_PRED_TOL_MID): from the
-// start of the mid stage (attitude of the matches, nominal camera), the stopped fit must
-// say converged, its remaining decrement must be small, and its predictions must lie
+// The intermediate stop of the mid stage (fit_model_tol with FIT_DEC_TOL_INT and
+// FIT_MID_STEPS): from the mid stage's start (attitude of the matches, nominal camera),
+// the stopped fit's remaining decrement must be bounded and its predictions must lie
 // within a small fraction of the mid gate of the fully converged fit's.
 #define INT_FRAMES 8
 #define INT_SHIFT_GATE_FRAC 0.1 // max prediction shift vs the converged fit / gate_mid_px
@@ -1059,8 +1059,7 @@ static void test_fit_intermediate_stop(void **state)
         g_ctx.fit_cam = g_ctx.cfg.camera;
         assert_true(attitude_from_matches(&g_ctx, g_ctx.fit_q_si));
         assert_true(fit_model_tol(&g_ctx, FIT_MID, g_ctx.gate_mid_px, g_ctx.n_field,
-                                  FIT_DEC_TOL_INT, FIT_PRED_TOL_MID));
-        assert_true(g_ctx.fit_converged);
+                                  FIT_DEC_TOL_INT, FIT_MID_STEPS));
         fit_view_t stopped;
         fit_view(&g_ctx, &stopped);
         // Remaining decrement at the stopped model: one more Gauss-Newton solve.
@@ -1077,7 +1076,7 @@ static void test_fit_intermediate_stop(void **state)
         worst_remain = (sqrt(dec2) > worst_remain) ? sqrt(dec2) : worst_remain;
         // The same fit converged to FIT_DEC_TOL.
         assert_true(fit_model_tol(&g_ctx, FIT_MID, g_ctx.gate_mid_px, g_ctx.n_field,
-                                  FIT_DEC_TOL, 0.0));
+                                  FIT_DEC_TOL, FIT_MAX_IT));
         assert_true(g_ctx.fit_converged);
         fit_view_t full;
         fit_view(&g_ctx, &full);
