@@ -33,6 +33,20 @@
 // the size of what the priors hold in that direction), so the decrement, not the step in
 // parameter units, is the meaningful stop.
 #define FIT_DEC_TOL 3e-2
+// An intermediate fit (the mid stage's, the tight stage's robust first round) only decides
+// which spots match at the next gate (~11 px and ~1.3 px, i.e. ~30 and ~4 sigma_eff), so
+// it stops sooner: once its decrement is below FIT_DEC_TOL_INT (the step moves every
+// prediction by less than 0.3 of its posterior sigma); a mid round is FIT_MID_STEPS
+// Gauss-Newton steps at most. One step leaves a decrement of median 3.9, p99 23 sigma
+// (lis2000, all candidates), about 1 px against the 11 px mid gate, and the tight stage's
+// robust first round, at the same gate, converges from there. (A stop on the predicted
+// next decrement d_k^2 / d_(k-1) < 1 sigma took the mid fits 2.31 builds instead of
+// 1.) The fits whose model is accepted (the plain tight rounds, photometry,
+// leave-one-out) keep FIT_DEC_TOL. lis2000: mid fits 3.33 -> 1 normal-equation build,
+// tight first rounds 4.25 -> 3.16, the second rounds 1.41 -> 1.60 (they start farther
+// from their solution).
+#define FIT_DEC_TOL_INT 3e-1
+#define FIT_MID_STEPS 1
 // Rounds of "remove the worst failing match and re-verify" before a candidate is
 // rejected outright.
 #define VERIFY_MAX_ROUNDS 3
@@ -1019,10 +1033,13 @@ static inline void chol_fit_solve(const double l[NPAR * NPAR], const double b[NP
     }
 }
 
-// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL). Returns
+// Gauss-Newton on the local model in its first n parameters (FIT_MID or FIT_ALL), at most
+// max_it (<= FIT_MAX_IT) steps, stopped (fit_converged) when a decrement is below dec_tol.
+// Returns
 // 1 on success (model updated), 0 if the normal matrix is not positive definite or the
 // camera became non-physical (model then left at its last valid state).
-static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
+static int fit_model_tol(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip,
+                         double dec_tol, int max_it)
 {
     double hm[NPAR * NPAR];
     double g[NPAR];
@@ -1030,7 +1047,7 @@ static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t 
     // The matches do not change during the fit: listed once for all its iterations.
     uint16_t list[STARCAL_MAX_IDENTIFY_SPOTS];
     const uint32_t n_list = match_list(ctx, skip, list);
-    for (int it = 0; it < FIT_MAX_IT; ++it) {
+    for (int it = 0; it < FIT_MAX_IT && it < max_it; ++it) {
         if (normal_eq_list(ctx, n, robust_px, list, n_list, hm, g) < 2) {
             return 0;
         }
@@ -1071,12 +1088,17 @@ static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t 
             return 0;
         }
         ctx->fit_cam.p = np;
-        if (step < FIT_STEP_TOL || dec2 < FIT_DEC_TOL * FIT_DEC_TOL) {
+        if (step < FIT_STEP_TOL || dec2 < dec_tol * dec_tol) {
             ctx->fit_converged = 1;
             break;
         }
     }
     return 1;
+}
+
+static int fit_model(starcal_identify_t *ctx, int n, double robust_px, uint32_t skip)
+{
+    return fit_model_tol(ctx, n, robust_px, skip, FIT_DEC_TOL, FIT_MAX_IT);
 }
 
 static double match_rms_px(const starcal_identify_t *ctx)
@@ -1345,12 +1367,8 @@ static int attitude_from_matches(starcal_identify_t *ctx, double q_si[4])
         ctx->obs[n].sigma_rad = ctx->ifov_rad;
         ++n;
     }
-    starcal_attitude_result_t att;
-    if (starcal_attitude_solve(ctx->obs, n, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
-        return 0;
-    }
-    memcpy(q_si, att.q_si, 4 * sizeof q_si[0]);
-    return 1;
+    // The rotation alone (starcal_attitude_solve's, bit-identical): no covariance or loss.
+    return starcal_attitude_solve_q(ctx->obs, n, STARCAL_ATTITUDE_ESOQ2, q_si) == STARCAL_OK;
 }
 
 // Two-sided tail P(|T| > t) of Student's t with nu >= 1 degrees of freedom, t >= 0, by
@@ -1573,7 +1591,12 @@ static int tight_stage(starcal_identify_t *ctx, const uint16_t *removed, uint32_
     int final_fit = 0;
     for (int pass = 0; pass < 3; ++pass) {
         snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_ALL, pass == 0 ? ctx->gate_mid_px : 0.0, ctx->n_field)) {
+        // The robust first round is an intermediate fit (FIT_DEC_TOL_INT), the plain later
+        // rounds are final fits (FIT_DEC_TOL).
+        const int ok = (pass == 0) ? fit_model_tol(ctx, FIT_ALL, ctx->gate_mid_px, ctx->n_field,
+                                                   FIT_DEC_TOL_INT, FIT_MAX_IT)
+                                   : fit_model(ctx, FIT_ALL, 0.0, ctx->n_field);
+        if (!ok) {
             return 0;
         }
         predict_field(ctx, ctx->gate_tight_px);
@@ -1683,12 +1706,14 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         return 0;
     }
     // Attitude, focal length and principal point, robustly; then match at the mid gate
-    // (distortion still unfitted), twice. A round whose fit converged and whose matching
-    // returns the matches it was fitted to ends the stage: the next fit would start at its
-    // own solution (one step below FIT_DEC_TOL) and predict the same matches.
+    // (distortion still unfitted), twice, each round FIT_MID_STEPS Gauss-Newton steps at
+    // most. A round whose matching returns the matches it was fitted to ends the stage: a
+    // further step would move the predictions by about a pixel against the mid gate, and
+    // the tight stage's robust first round refits these matches at that gate anyway.
     for (int pass = 0; pass < 2; ++pass) {
         snapshot_matches(ctx);
-        if (!fit_model(ctx, FIT_MID, ctx->gate_mid_px, ctx->n_field)) {
+        if (!fit_model_tol(ctx, FIT_MID, ctx->gate_mid_px, ctx->n_field, FIT_DEC_TOL_INT,
+                           FIT_MID_STEPS)) {
             return 0;
         }
         predict_field(ctx, ctx->gate_mid_px);
@@ -1696,7 +1721,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
         if (n < ctx->cfg.min_matches) {
             return 0;
         }
-        if (ctx->fit_converged && same_matches(ctx)) {
+        if (same_matches(ctx)) {
             break;
         }
     }
@@ -2443,8 +2468,8 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
         }
         obs[v].sigma_rad = ctx->ifov_rad;
     }
-    starcal_attitude_result_t att;
-    if (starcal_attitude_solve(obs, 3, STARCAL_ATTITUDE_ESOQ2, &att) != STARCAL_OK) {
+    double q_si[4]; // the rotation alone: the hypothesis needs no covariance or loss
+    if (starcal_attitude_solve_q(obs, 3, STARCAL_ATTITUDE_ESOQ2, q_si) != STARCAL_OK) {
         return 0;
     }
     // Per-star loose gate: base + (focal error + rotation error of a triangle fit) times
@@ -2459,7 +2484,7 @@ static int lis_candidate(starcal_identify_t *ctx, const starcal_identify_spot_ws
     const double grow = ctx->cfg.focal_tol_rel + (2.0 * ctx->cfg.distortion_tol_px +
                                                   3.0 * SQRT2 * ctx->cfg.centroid_sigma_px) /
                                                      (l_px > 1.0 ? l_px : 1.0);
-    if (verify(ctx, att.q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, st)) {
+    if (verify(ctx, q_si, 0.0, ctx->gate_loose_px, grow, cu, cv, 1.0, 1, st)) {
         if (finish(ctx, STARCAL_IDENTIFY_MODE_LIS, res)) {
             return 1;
         }
