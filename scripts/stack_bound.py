@@ -32,7 +32,7 @@ INDIRECT = {
     "calib.c": ["sensor_star_fn"],
     # identify.c calls its sky callbacks, which lib sets to identify.c's catalogue
     # adapters (starcal_identify_sky_from_catalog)
-    "identify.c": ["cat_star", "cat_pairs", "cat_cone"],
+    "identify.c": ["cat_star", "cat_mag", "cat_pairs", "cat_cone"],
     # acfn.c calls its frame and evaluation callbacks, which lib passes as calib.c's
     # MAP-stage adapters (starcal_acfn_step from calib_step_map)
     "acfn.c": ["map_frame", "map_eval"],

@@ -250,6 +250,9 @@ typedef struct starcal_identify {
     uint16_t prev_spot[STARCAL_MAX_IDENTIFY_FIELD]; /**< matches before a verify round */
     uint16_t kept_spot[STARCAL_MAX_IDENTIFY_FIELD]; /**< accepted matches while a
                                     verification tries to recover more */
+    uint16_t removed[STARCAL_MAX_IDENTIFY_SPOTS]; /**< spots a verification removed
+                                    (photometry, leave-one-out), never matched again in
+                                    its recovery round */
     starcal_identify_pair_t pairs_ij[STARCAL_MAX_IDENTIFY_PAIRS];
     starcal_identify_pair_t pairs_ik[STARCAL_MAX_IDENTIFY_PAIRS];
     uint16_t head[STARCAL_MAX_IDENTIFY_STARS];   /**< join: first partner entry per star */

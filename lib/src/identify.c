@@ -1736,7 +1736,7 @@ static int verify(starcal_identify_t *ctx, const double q_si[4], double extra_ra
     // stars it pushed out of the tight gate unmatched, and the attitude of the remaining
     // cluster carries the uncalibrated camera's error (hard10k frame 319: 6 of 11 stars,
     // 1.12 times the attitude bound).
-    uint16_t removed[VERIFY_MAX_REMOVED];
+    uint16_t *const removed = ctx->removed; // in the context: the stack bound is tight
     uint32_t n_removed = 0;
     if (!accept_stage(ctx, width_bound, removed, &n_removed, st)) {
         return 0;
