@@ -45,8 +45,8 @@
  *
  * Memory: a starcal_identify_t holds all scratch (see STARCAL_MAX_IDENTIFY_*); no heap,
  * no globals, re-entrant across contexts. sizeof(starcal_identify_t) with the defaults is
- * about 354 KiB (362776 bytes), dominated by the two pair buffers, their join links and
- * the per-star join heads (64 KiB at STARCAL_MAX_IDENTIFY_STARS 32768).
+ * about 375 KiB (383632 bytes on Cortex-M7), dominated by the two pair buffers, their join
+ * links and the per-star join heads (64 KiB at STARCAL_MAX_IDENTIFY_STARS 32768).
  */
 #ifndef STARCAL_IDENTIFY_H
 #define STARCAL_IDENTIFY_H
