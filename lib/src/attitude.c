@@ -306,7 +306,9 @@ static double wahba_loss(const starcal_attitude_obs_t *obs, size_t n, const doub
 }
 
 // The argument checks shared by both entry points (NULL tested by the callers).
-static starcal_status_t check_args(size_t n, starcal_attitude_method_t method)
+// The checks both solvers make of their arguments, then the profile of the observations.
+static starcal_status_t check_and_profile(const starcal_attitude_obs_t *obs, size_t n,
+                                          starcal_attitude_method_t method, profile_t *p)
 {
     if (n < 2) {
         return STARCAL_ERR_ATTITUDE_TOO_FEW;
@@ -317,7 +319,7 @@ static starcal_status_t check_args(size_t n, starcal_attitude_method_t method)
     if (method != STARCAL_ATTITUDE_DAVENPORT && method != STARCAL_ATTITUDE_ESOQ2) {
         return STARCAL_ERR_RANGE;
     }
-    return STARCAL_OK;
+    return build_profile(obs, n, p);
 }
 
 // The optimal q (not yet canonical) of profile b by the method; *fallback as in the
@@ -340,12 +342,8 @@ starcal_status_t starcal_attitude_solve(const starcal_attitude_obs_t *obs, size_
     if (obs == NULL || res == NULL) {
         return STARCAL_ERR_NULL;
     }
-    starcal_status_t st = check_args(n, method);
-    if (st != STARCAL_OK) {
-        return st;
-    }
     profile_t p;
-    st = build_profile(obs, n, &p);
+    starcal_status_t st = check_and_profile(obs, n, method, &p);
     if (st != STARCAL_OK) {
         return st;
     }
@@ -378,12 +376,8 @@ starcal_status_t starcal_attitude_solve_q(const starcal_attitude_obs_t *obs, siz
     if (obs == NULL || q_si == NULL) {
         return STARCAL_ERR_NULL;
     }
-    starcal_status_t st = check_args(n, method);
-    if (st != STARCAL_OK) {
-        return st;
-    }
     profile_t p;
-    st = build_profile(obs, n, &p);
+    starcal_status_t st = check_and_profile(obs, n, method, &p);
     if (st != STARCAL_OK) {
         return st;
     }

@@ -407,6 +407,17 @@ static void init_default(void)
     assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
 }
 
+// A new lost-in-space frame of the test sky (random boresight, the uncalibrated camera's
+// disturbances) into g_frame, solved into g_res.
+static void lis_frame(sc_rng_t *r, const starcal_camera_t *tru)
+{
+    double q[4];
+    q_for_boresight(r, q);
+    make_frame(r, tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
+    assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
+                     STARCAL_OK);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -447,11 +458,7 @@ static void test_lost_in_space_uncalibrated(void **state)
     int solved_eligible = 0;
     int solved = 0;
     for (int t = 0; t < N_LIS_FRAMES; ++t) {
-        double q[4];
-        q_for_boresight(&r, q);
-        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
-        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
-                         STARCAL_OK);
+        lis_frame(&r, &tru);
         assert_int_equal((int)g_res.n_spots, (int)g_frame.n);
         const int good = check_no_wrong(&g_frame, &g_res);
         if (g_res.solved) {
@@ -963,11 +970,7 @@ static void test_loo_linear_vs_refit(void **state)
     int frames = 0;
     int false_tested = 0;
     for (int t = 0; t < 4 * LOO_FRAMES && frames < LOO_FRAMES; ++t) {
-        double q[4];
-        q_for_boresight(&r, q);
-        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
-        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
-                         STARCAL_OK);
+        lis_frame(&r, &tru);
         if (!g_res.solved) {
             continue;
         }
@@ -1048,11 +1051,7 @@ static void test_fit_intermediate_stop(void **state)
     double worst_shift = 0.0;
     double worst_remain = 0.0;
     for (int t = 0; t < 4 * INT_FRAMES && frames < INT_FRAMES; ++t) {
-        double q[4];
-        q_for_boresight(&r, q);
-        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_frame);
-        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_frame.spot, g_frame.n, &g_res),
-                         STARCAL_OK);
+        lis_frame(&r, &tru);
         if (!g_res.solved) {
             continue;
         }
@@ -1102,38 +1101,25 @@ static uint8_t g_units[SKY_STARS * VIEW_STRIDE];
 static frame_t g_view_frames[VIEW_FRAMES];
 static starcal_identify_result_t g_view_res[VIEW_FRAMES];
 
-// The same identifications with the unit vectors read in place from little-endian
-// records (ctx->units, as init sets it for starcal_identify_sky_from_catalog's sky) as
-// through the star() callback: star for star, attitude bit for bit.
-static void test_direct_unit_view(void **state)
+// VIEW_FRAMES lost-in-space frames (seed, true camera) solved with the current context:
+// the baseline of the equivalence tests below.
+static void view_baseline(uint32_t seed, const starcal_camera_t *tru)
 {
-    (void)state;
-    init_default();
-    starcal_camera_t tru;
-    true_camera(&tru);
-    sc_rng_t r = {0x7E3u};
+    sc_rng_t r = {seed};
     for (int t = 0; t < VIEW_FRAMES; ++t) {
         double q[4];
         q_for_boresight(&r, q);
-        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_view_frames[t]);
+        make_frame(&r, tru, q, NOISE_PX, P_MISS, N_FALSE, &g_view_frames[t]);
         assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
                                                         g_view_frames[t].n, &g_view_res[t]),
                          STARCAL_OK);
     }
-    for (uint32_t i = 0; i < g_sky.n; ++i) {
-        for (int k = 0; k < 3; ++k) {
-            uint64_t bits;
-            memcpy(&bits, &g_sky.u[i][k], sizeof bits);
-            for (int b = 0; b < 8; ++b) {
-                g_units[i * VIEW_STRIDE + (uint32_t)(8 * k + b)] = (uint8_t)(bits >> (8 * b));
-            }
-        }
-    }
-    // The test sky is not the catalogue's, so init leaves the view off; switch it on by
-    // hand (white box) over the same vectors in the blob's encoding.
-    assert_true(g_ctx.units == NULL);
-    g_ctx.units = g_units;
-    g_ctx.unit_stride = VIEW_STRIDE;
+}
+
+// The baseline frames solved again with the current context: the same result star for
+// star, the attitude bit for bit. Returns the number solved.
+static int view_compare(void)
+{
     int solved = 0;
     for (int t = 0; t < VIEW_FRAMES; ++t) {
         const starcal_identify_result_t *a = &g_view_res[t];
@@ -1151,7 +1137,34 @@ static void test_direct_unit_view(void **state)
         }
         solved += a->solved;
     }
-    assert_true(solved >= VIEW_FRAMES / 2);
+    return solved;
+}
+
+// The same identifications with the unit vectors read in place from little-endian
+// records (ctx->units, as init sets it for starcal_identify_sky_from_catalog's sky) as
+// through the star() callback: star for star, attitude bit for bit.
+static void test_direct_unit_view(void **state)
+{
+    (void)state;
+    init_default();
+    starcal_camera_t tru;
+    true_camera(&tru);
+    view_baseline(0x7E3u, &tru);
+    for (uint32_t i = 0; i < g_sky.n; ++i) {
+        for (int k = 0; k < 3; ++k) {
+            uint64_t bits;
+            memcpy(&bits, &g_sky.u[i][k], sizeof bits);
+            for (int b = 0; b < 8; ++b) {
+                g_units[i * VIEW_STRIDE + (uint32_t)(8 * k + b)] = (uint8_t)(bits >> (8 * b));
+            }
+        }
+    }
+    // The test sky is not the catalogue's, so init leaves the view off; switch it on by
+    // hand (white box) over the same vectors in the blob's encoding.
+    assert_true(g_ctx.units == NULL);
+    g_ctx.units = g_units;
+    g_ctx.unit_stride = VIEW_STRIDE;
+    assert_true(view_compare() >= VIEW_FRAMES / 2);
     init_default(); // back to the callback-only view for the tests after this one
 }
 
@@ -1336,17 +1349,9 @@ static void test_foreign_pairs_dropped(void **state)
     (void)state;
     starcal_camera_t tru;
     true_camera(&tru);
-    sc_rng_t r = {0x4A1u};
     init_default();
     assert_int_equal(g_ctx.pairs_in_sky, 0);
-    for (int t = 0; t < VIEW_FRAMES; ++t) {
-        double q[4];
-        q_for_boresight(&r, q);
-        make_frame(&r, &tru, q, NOISE_PX, P_MISS, N_FALSE, &g_view_frames[t]);
-        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
-                                                        g_view_frames[t].n, &g_view_res[t]),
-                         STARCAL_OK);
-    }
+    view_baseline(0x4A1u, &tru);
     starcal_camera_t nom;
     nominal_camera(&nom);
     starcal_identify_config_t cfg;
@@ -1354,24 +1359,7 @@ static void test_foreign_pairs_dropped(void **state)
     starcal_identify_sky_t sky = sky_view();
     sky.pairs = sky_pairs_foreign;
     assert_int_equal(starcal_identify_init(&g_ctx, &cfg, &sky), STARCAL_OK);
-    int solved = 0;
-    for (int t = 0; t < VIEW_FRAMES; ++t) {
-        const starcal_identify_result_t *a = &g_view_res[t];
-        assert_int_equal(starcal_identify_lost_in_space(&g_ctx, g_view_frames[t].spot,
-                                                        g_view_frames[t].n, &g_res),
-                         STARCAL_OK);
-        assert_int_equal(a->solved, g_res.solved);
-        assert_int_equal(a->n_matched, g_res.n_matched);
-        assert_int_equal(a->n_candidates, g_res.n_candidates);
-        for (size_t j = 0; j < g_view_frames[t].n; ++j) {
-            assert_int_equal(a->star_of_spot[j], g_res.star_of_spot[j]);
-        }
-        for (int k = 0; k < 4; ++k) {
-            assert_true(a->q_si[k] == g_res.q_si[k]);
-        }
-        solved += a->solved;
-    }
-    assert_true(solved >= VIEW_FRAMES / 2);
+    assert_true(view_compare() >= VIEW_FRAMES / 2);
     init_default();
 }
 
